@@ -1,0 +1,13 @@
+# One Google Benchmark binary per bench/*.cpp file: build/bin/bench_<name>.
+file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${_benches})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests)
+  target_link_libraries(${name} PRIVATE benchmark::benchmark)
+  foreach(m core geometry io scene render frontend registration mapping pipeline eval)
+    if(TARGET jr_${m})
+      target_link_libraries(${name} PRIVATE jr_${m})
+    endif()
+  endforeach()
+endforeach()

@@ -1,0 +1,8 @@
+file(GLOB _cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(jointrecon ${_cli_srcs})
+target_include_directories(jointrecon PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
+foreach(m core geometry io scene render frontend registration mapping pipeline eval)
+  if(TARGET jr_${m})
+    target_link_libraries(jointrecon PRIVATE jr_${m})
+  endif()
+endforeach()

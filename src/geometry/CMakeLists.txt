@@ -1,0 +1,1 @@
+jr_add_module(NAME geometry DEPS jr_core)
