@@ -1,11 +1,14 @@
 #include <cstdio>
 
 #include "cli/args.h"
-#include "cli/commands.h"
 #include "io/groundtruth.h"
 #include "io/sequence.h"
 
 namespace jr::cli {
+
+const char* CmdInfoSummary() {
+  return "print what a sequence folder holds (frames, intrinsics, ground truth)";
+}
 
 int CmdInfo(int argc, char** argv) {
   ArgParser p("info", "SEQ", "Prints the frames, intrinsics and ground truth a sequence folder holds.");

@@ -5,7 +5,7 @@
 #include <exception>
 #include <string>
 
-#include "cli/commands.h"
+#include "command_table.inc"
 #include "core/error.h"
 
 namespace {
@@ -13,17 +13,14 @@ namespace {
 struct Command {
   const char* name;
   int (*fn)(int, char**);
-  const char* summary;
+  const char* (*summary)();
 };
 
-const Command kCommands[] = {
-    // {"render", jr::cli::CmdRender, "render a scene description into an RGB-D sequence with ground truth"},
-    {"info", jr::cli::CmdInfo, "print what a sequence folder holds (frames, intrinsics, ground truth)"},
-};
+const Command kCommands[] = {JR_COMMAND_TABLE};
 
 void PrintUsage(FILE* out) {
   std::fprintf(out, "usage: jointrecon <command> [options]   (jointrecon <command> --help)\n\ncommands:\n");
-  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
+  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary());
 }
 
 }  // namespace
