@@ -8,7 +8,9 @@
 namespace jr::cli {
 
 ArgParser::ArgParser(std::string command, std::string synopsis, std::string description)
-    : command_(std::move(command)), synopsis_(std::move(synopsis)), description_(std::move(description)) {}
+    : command_(std::move(command)),
+      synopsis_(std::move(synopsis)),
+      description_(std::move(description)) {}
 
 void ArgParser::Flag(const std::string& name, const std::string& help) {
   specs_[name] = {"", help, false, false};
@@ -28,7 +30,8 @@ std::string ArgParser::Help() const {
   std::string s = "usage: jointrecon " + command_ + " " + synopsis_ + "\n\n" + description_ + "\n";
   if (!pos_specs_.empty()) {
     s += "\narguments:\n";
-    for (const auto& [n, h] : pos_specs_) s += "  " + n + std::string(n.size() < 22 ? 22 - n.size() : 1, ' ') + h + "\n";
+    for (const auto& [n, h] : pos_specs_)
+      s += "  " + n + std::string(n.size() < 22 ? 22 - n.size() : 1, ' ') + h + "\n";
   }
   s += "\noptions:\n";
   for (const auto& n : spec_order_) {
@@ -57,14 +60,16 @@ bool ArgParser::Parse(int argc, char** argv) {
         has_inline = true;
       }
       auto it = specs_.find(name);
-      if (it == specs_.end()) throw UsageError(command_ + ": unknown option --" + name + " (see --help)");
+      if (it == specs_.end())
+        throw UsageError(command_ + ": unknown option --" + name + " (see --help)");
       if (!it->second.takes_value) {
         if (has_inline) throw UsageError(command_ + ": --" + name + " takes no value");
         values_[name].push_back("1");
         continue;
       }
       if (!has_inline) {
-        if (i + 1 >= argc) throw UsageError(command_ + ": --" + name + " needs a value " + it->second.metavar);
+        if (i + 1 >= argc)
+          throw UsageError(command_ + ": --" + name + " needs a value " + it->second.metavar);
         value = argv[++i];
       }
       if (!it->second.repeatable && values_.count(name))
@@ -75,7 +80,8 @@ bool ArgParser::Parse(int argc, char** argv) {
     }
   }
   if (positionals_.size() < required_positionals_)
-    throw UsageError(command_ + ": missing argument " + pos_specs_[positionals_.size()].first + " (see --help)");
+    throw UsageError(command_ + ": missing argument " + pos_specs_[positionals_.size()].first +
+                     " (see --help)");
   if (positionals_.size() > pos_specs_.size())
     throw UsageError(command_ + ": unexpected argument '" + positionals_[pos_specs_.size()] + "'");
   return true;
@@ -98,14 +104,16 @@ double ArgParser::GetDouble(const std::string& name, double def) const {
   auto v = Get(name);
   if (!v) return def;
   double d;
-  if (!ParseDouble(*v, &d)) throw UsageError(command_ + ": --" + name + ": '" + *v + "' is not a number");
+  if (!ParseDouble(*v, &d))
+    throw UsageError(command_ + ": --" + name + ": '" + *v + "' is not a number");
   return d;
 }
 long long ArgParser::GetInt(const std::string& name, long long def) const {
   auto v = Get(name);
   if (!v) return def;
   long long d;
-  if (!ParseInt(*v, &d)) throw UsageError(command_ + ": --" + name + ": '" + *v + "' is not an integer");
+  if (!ParseInt(*v, &d))
+    throw UsageError(command_ + ": --" + name + ": '" + *v + "' is not an integer");
   return d;
 }
 

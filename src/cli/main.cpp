@@ -19,7 +19,8 @@ struct Command {
 const Command kCommands[] = {JR_COMMAND_TABLE};
 
 void PrintUsage(FILE* out) {
-  std::fprintf(out, "usage: jointrecon <command> [options]   (jointrecon <command> --help)\n\ncommands:\n");
+  std::fprintf(
+      out, "usage: jointrecon <command> [options]   (jointrecon <command> --help)\n\ncommands:\n");
   for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary());
 }
 

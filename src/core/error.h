@@ -31,8 +31,8 @@ std::string Concat(const Args&... args) {
 }  // namespace jr
 
 // Throws jr::Error with the concatenated message when cond is false.
-#define JR_CHECK(cond, ...)                                 \
-  do {                                                      \
+#define JR_CHECK(cond, ...)                                            \
+  do {                                                                 \
     if (!(cond)) throw ::jr::Error(::jr::detail::Concat(__VA_ARGS__)); \
   } while (0)
 

@@ -7,7 +7,7 @@
 namespace jr {
 
 bool ParseDouble(std::string_view s, double* out);  // whole string must be a finite number
-bool ParseInt(std::string_view s, long long* out);   // whole string must be an integer
+bool ParseInt(std::string_view s, long long* out);  // whole string must be an integer
 std::string_view Trim(std::string_view s);
 std::vector<std::string_view> SplitWhitespace(std::string_view s);
 bool StartsWith(std::string_view s, std::string_view prefix);

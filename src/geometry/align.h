@@ -1,8 +1,7 @@
 #pragma once
 // Closed-form alignment of corresponding point sets (Umeyama 1991; Horn 1987 for the rigid case).
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "geometry/rigid3.h"
 

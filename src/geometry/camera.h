@@ -15,7 +15,8 @@ struct Intrinsics {
   int height = 480;   // px
 
   Eigen::Vector2d Project(const Eigen::Vector3d& p_in_camera) const {
-    return {fx * p_in_camera.x() / p_in_camera.z() + cx, fy * p_in_camera.y() / p_in_camera.z() + cy};
+    return {fx * p_in_camera.x() / p_in_camera.z() + cx,
+            fy * p_in_camera.y() / p_in_camera.z() + cy};
   }
   // Point at depth z (metres along the optical axis) through pixel coordinates (u, v).
   Eigen::Vector3d Backproject(double u, double v, double z) const {

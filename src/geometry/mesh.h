@@ -1,18 +1,17 @@
 #pragma once
 // Triangle meshes and point clouds (metres, in the frame their owner names).
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace jr {
 
 struct Mesh {
   std::vector<Eigen::Vector3f> vertices;
-  std::vector<Eigen::Vector3i> faces;               // vertex indices, counter-clockwise seen from outside
-  std::vector<std::array<uint8_t, 3>> colors;       // optional, per vertex RGB
-  std::vector<Eigen::Vector2f> uvs;                 // optional, per vertex texture coordinates
+  std::vector<Eigen::Vector3i> faces;  // vertex indices, counter-clockwise seen from outside
+  std::vector<std::array<uint8_t, 3>> colors;  // optional, per vertex RGB
+  std::vector<Eigen::Vector2f> uvs;            // optional, per vertex texture coordinates
 
   Eigen::Vector3f BoundsMin() const;
   Eigen::Vector3f BoundsMax() const;

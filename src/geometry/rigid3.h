@@ -11,8 +11,10 @@ struct Rigid3 {
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();         // metres
 
   Rigid3() = default;
-  Rigid3(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) : rotation(q.normalized()), translation(t) {}
-  Rigid3(const Eigen::Matrix3d& r, const Eigen::Vector3d& t) : rotation(Eigen::Quaterniond(r).normalized()), translation(t) {}
+  Rigid3(const Eigen::Quaterniond& q, const Eigen::Vector3d& t)
+      : rotation(q.normalized()), translation(t) {}
+  Rigid3(const Eigen::Matrix3d& r, const Eigen::Vector3d& t)
+      : rotation(Eigen::Quaterniond(r).normalized()), translation(t) {}
 
   static Rigid3 Identity() { return Rigid3(); }
 
@@ -55,7 +57,8 @@ inline Eigen::Quaterniond QuatFromRpyDeg(double roll, double pitch, double yaw) 
 
 // world_from_camera for an optical camera (x right, y down, z forward) at eye looking at target,
 // with world direction `up` appearing upwards in the image (up must not be parallel to the view).
-inline Rigid3 LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up) {
+inline Rigid3 LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+                     const Eigen::Vector3d& up) {
   const Eigen::Vector3d z = (target - eye).normalized();
   const Eigen::Vector3d x = z.cross(up).normalized();  // image right
   const Eigen::Vector3d y = z.cross(x);                // image down

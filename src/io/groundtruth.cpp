@@ -1,7 +1,6 @@
 #include "io/groundtruth.h"
 
 #include <cstdio>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
@@ -13,7 +12,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<std::optional<Rigid3>> PosesPerFrame(const Sequence& seq, const std::vector<StampedPose>& traj,
+std::vector<std::optional<Rigid3>> PosesPerFrame(const Sequence& seq,
+                                                 const std::vector<StampedPose>& traj,
                                                  double max_gap) {
   std::vector<std::optional<Rigid3>> out(static_cast<size_t>(seq.NumFrames()));
   for (int i = 0; i < seq.NumFrames(); ++i) {
@@ -42,11 +42,14 @@ GroundTruth LoadGroundTruth(const Sequence& seq, double max_gap) {
   GroundTruth gt;
   gt.dir = seq.dir();
   const fs::path gtf = seq.dir() / "groundtruth.txt";
-  if (fs::exists(gtf)) gt.world_from_camera = PosesPerFrame(seq, ReadTumTrajectory(gtf), max_gap);
-  else gt.world_from_camera.assign(static_cast<size_t>(seq.NumFrames()), std::nullopt);
+  if (fs::exists(gtf))
+    gt.world_from_camera = PosesPerFrame(seq, ReadTumTrajectory(gtf), max_gap);
+  else
+    gt.world_from_camera.assign(static_cast<size_t>(seq.NumFrames()), std::nullopt);
   for (const auto& o : seq.info().objects) {
     const fs::path of = seq.dir() / "objects" / (std::to_string(o.id) + ".txt");
-    if (fs::exists(of)) gt.world_from_object[o.id] = PosesPerFrame(seq, ReadTumTrajectory(of), max_gap);
+    if (fs::exists(of))
+      gt.world_from_object[o.id] = PosesPerFrame(seq, ReadTumTrajectory(of), max_gap);
   }
   gt.mask_paths.assign(static_cast<size_t>(seq.NumFrames()), "");
   const fs::path mf = seq.dir() / "mask.txt";
@@ -60,8 +63,10 @@ GroundTruth LoadGroundTruth(const Sequence& seq, double max_gap) {
   return gt;
 }
 
-SequenceWriter::SequenceWriter(const fs::path& dir, SequenceInfo info) : dir_(dir), info_(std::move(info)) {
-  for (const char* sub : {"rgb", "depth", "mask", "objects", "models"}) fs::create_directories(dir_ / sub);
+SequenceWriter::SequenceWriter(const fs::path& dir, SequenceInfo info)
+    : dir_(dir), info_(std::move(info)) {
+  for (const char* sub : {"rgb", "depth", "mask", "objects", "models"})
+    fs::create_directories(dir_ / sub);
 }
 
 void SequenceWriter::AddFrame(double timestamp, const cv::Mat& bgr, const cv::Mat& depth16,
@@ -92,11 +97,14 @@ void SequenceWriter::AddFrame(double timestamp, const cv::Mat& bgr, const cv::Ma
 void SequenceWriter::Finish() {
   WriteFileAtomic(dir_ / "rgb.txt", FormatTumList(rgb_, "color images"));
   WriteFileAtomic(dir_ / "depth.txt", FormatTumList(depth_, "depth maps"));
-  if (!mask_.empty()) WriteFileAtomic(dir_ / "mask.txt", FormatTumList(mask_, "instance masks (16-bit, 0 = static)"));
-  WriteFileAtomic(dir_ / "groundtruth.txt", FormatTumTrajectory(cam_, "ground truth world_from_camera"));
+  if (!mask_.empty())
+    WriteFileAtomic(dir_ / "mask.txt", FormatTumList(mask_, "instance masks (16-bit, 0 = static)"));
+  WriteFileAtomic(dir_ / "groundtruth.txt",
+                  FormatTumTrajectory(cam_, "ground truth world_from_camera"));
   for (const auto& [id, traj] : obj_) {
-    WriteFileAtomic(dir_ / "objects" / (std::to_string(id) + ".txt"),
-                    FormatTumTrajectory(traj, "ground truth world_from_object, object " + std::to_string(id)));
+    WriteFileAtomic(
+        dir_ / "objects" / (std::to_string(id) + ".txt"),
+        FormatTumTrajectory(traj, "ground truth world_from_object, object " + std::to_string(id)));
   }
   WriteFileAtomic(dir_ / "sequence.json", DumpJson(SequenceInfoToJson(info_)));
 }

@@ -3,14 +3,14 @@
 // include this header; the pipeline never reads ground truth.
 #include <filesystem>
 #include <map>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <opencv2/core/mat.hpp>
-
 #include "geometry/rigid3.h"
 #include "io/sequence.h"
+#include "io/tum.h"
 
 namespace jr {
 
@@ -26,7 +26,9 @@ struct GroundTruth {
   bool HasMasks() const;
   // 16-bit instance id per pixel; throws jr::Error naming the file when missing or malformed.
   cv::Mat LoadMask(int frame, const Intrinsics& intr) const;
-  std::filesystem::path ModelPath(const std::string& model) const { return dir / "models" / (model + ".ply"); }
+  std::filesystem::path ModelPath(const std::string& model) const {
+    return dir / "models" / (model + ".ply");
+  }
 };
 
 // Loads whatever ground truth the sequence has (groundtruth.txt, mask.txt, objects/<id>.txt).
@@ -50,8 +52,8 @@ class SequenceWriter {
   std::filesystem::path dir_;
   SequenceInfo info_;
   int n_ = 0;
-  std::vector<struct TumListEntry> rgb_, depth_, mask_;
-  std::vector<struct StampedPose> cam_;
+  std::vector<TumListEntry> rgb_, depth_, mask_;
+  std::vector<StampedPose> cam_;
   std::map<int, std::vector<StampedPose>> obj_;
 };
 

@@ -9,7 +9,9 @@ namespace jr {
 class Hasher {
  public:
   void Update(std::string_view data);
-  void Update(const void* data, size_t n) { Update(std::string_view(static_cast<const char*>(data), n)); }
+  void Update(const void* data, size_t n) {
+    Update(std::string_view(static_cast<const char*>(data), n));
+  }
   uint64_t Digest() const;
   std::string HexDigest() const;
 

@@ -2,10 +2,9 @@
 // JSON helpers shared by every loader: parse with file/line errors, strict typed field access that
 // names the field at fault, and strict merging of config overrides (unknown keys are errors).
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 

@@ -115,22 +115,32 @@ Mesh ReadPly(const std::filesystem::path& path) {
           const double cnt = next(p.list_count_type);
           JR_CHECK(cnt >= 0 && cnt < 1000, src, ": bad list length");
           std::vector<int> idx;
-          for (int k = 0; k < static_cast<int>(cnt); ++k) idx.push_back(static_cast<int>(next(p.type)));
+          for (int k = 0; k < static_cast<int>(cnt); ++k)
+            idx.push_back(static_cast<int>(next(p.type)));
           if (e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index")) {
-            for (size_t k = 2; k < idx.size(); ++k) mesh.faces.emplace_back(idx[0], idx[k - 1], idx[k]);
+            for (size_t k = 2; k < idx.size(); ++k)
+              mesh.faces.emplace_back(idx[0], idx[k - 1], idx[k]);
           }
           continue;
         }
         const double v = next(p.type);
         if (e.name != "vertex") continue;
-        if (p.name == "x") xyz.x() = static_cast<float>(v);
-        else if (p.name == "y") xyz.y() = static_cast<float>(v);
-        else if (p.name == "z") xyz.z() = static_cast<float>(v);
-        else if (p.name == "red") rgb[0] = static_cast<uint8_t>(v), has_rgb = true;
-        else if (p.name == "green") rgb[1] = static_cast<uint8_t>(v);
-        else if (p.name == "blue") rgb[2] = static_cast<uint8_t>(v);
-        else if (p.name == "u" || p.name == "s" || p.name == "texture_u") uv.x() = static_cast<float>(v), has_uv = true;
-        else if (p.name == "v" || p.name == "t" || p.name == "texture_v") uv.y() = static_cast<float>(v);
+        if (p.name == "x")
+          xyz.x() = static_cast<float>(v);
+        else if (p.name == "y")
+          xyz.y() = static_cast<float>(v);
+        else if (p.name == "z")
+          xyz.z() = static_cast<float>(v);
+        else if (p.name == "red")
+          rgb[0] = static_cast<uint8_t>(v), has_rgb = true;
+        else if (p.name == "green")
+          rgb[1] = static_cast<uint8_t>(v);
+        else if (p.name == "blue")
+          rgb[2] = static_cast<uint8_t>(v);
+        else if (p.name == "u" || p.name == "s" || p.name == "texture_u")
+          uv.x() = static_cast<float>(v), has_uv = true;
+        else if (p.name == "v" || p.name == "t" || p.name == "texture_v")
+          uv.y() = static_cast<float>(v);
       }
       if (e.name == "vertex") {
         mesh.vertices.push_back(xyz);
@@ -154,7 +164,8 @@ void WritePly(const std::filesystem::path& path, const Mesh& mesh) {
   h << "ply\nformat binary_little_endian 1.0\ncomment jointrecon\nelement vertex "
     << mesh.vertices.size() << "\nproperty float x\nproperty float y\nproperty float z\n";
   if (color) h << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  h << "element face " << mesh.faces.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
+  h << "element face " << mesh.faces.size()
+    << "\nproperty list uchar int vertex_indices\nend_header\n";
   std::string out = h.str();
   out.reserve(out.size() + mesh.vertices.size() * 15 + mesh.faces.size() * 13);
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {

@@ -80,15 +80,17 @@ Json SequenceInfoToJson(const SequenceInfo& info) {
   Json j;
   j["format"] = kSequenceFormat;
   const Intrinsics& k = info.intrinsics;
-  j["intrinsics"] = {{"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy},
-                     {"width", k.width}, {"height", k.height}};
+  j["intrinsics"] = {{"fx", k.fx}, {"fy", k.fy},       {"cx", k.cx},
+                     {"cy", k.cy}, {"width", k.width}, {"height", k.height}};
   j["depth_scale"] = info.depth_scale;
   j["fps"] = info.fps;
   j["source"] = info.source;
   j["objects"] = Json::array();
   for (const auto& o : info.objects) {
-    j["objects"].push_back(
-        {{"id", o.id}, {"name", o.name}, {"model", o.model}, {"moves_from_frame", o.moves_from_frame}});
+    j["objects"].push_back({{"id", o.id},
+                            {"name", o.name},
+                            {"model", o.model},
+                            {"moves_from_frame", o.moves_from_frame}});
   }
   return j;
 }
@@ -106,7 +108,8 @@ Sequence Sequence::Open(const fs::path& dir, const SequenceOptions& options) {
   }
   const fs::path rgb_list = dir / "rgb.txt", depth_list = dir / "depth.txt";
   JR_CHECK(fs::exists(rgb_list), rgb_list.string(), ": missing (every sequence needs rgb.txt)");
-  JR_CHECK(fs::exists(depth_list), depth_list.string(), ": missing (every sequence needs depth.txt)");
+  JR_CHECK(fs::exists(depth_list), depth_list.string(),
+           ": missing (every sequence needs depth.txt)");
   const auto rgb = ReadTumList(rgb_list);
   const auto depth = ReadTumList(depth_list);
   for (size_t i = 0; i < rgb.size(); ++i) CheckRelativePath(rgb[i].path, rgb_list.string());
@@ -166,8 +169,10 @@ std::string Sequence::Checksum() const {
   for (const auto& fe : frames_) {
     for (const auto& p : {fe.rgb_path, fe.depth_path}) {
       std::error_code ec;
-      if (fs::exists(dir_ / p, ec)) h.Update(ReadFileToString(dir_ / p));
-      else h.Update("missing:" + p);
+      if (fs::exists(dir_ / p, ec))
+        h.Update(ReadFileToString(dir_ / p));
+      else
+        h.Update("missing:" + p);
     }
   }
   return h.HexDigest();

@@ -3,10 +3,9 @@
 // masks, object trajectories and object models. This header is the pipeline's view: inputs only
 // (images, intrinsics). Ground truth lives in io/groundtruth.h, which only eval and tests use.
 #include <filesystem>
+#include <opencv2/core/mat.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core/mat.hpp>
 
 #include "geometry/camera.h"
 #include "io/json.h"
@@ -16,9 +15,9 @@ namespace jr {
 inline constexpr const char* kSequenceFormat = "jointrecon-sequence/1";
 
 struct ObjectInfo {
-  int id = 0;              // instance id, > 0, as in the masks
-  std::string name;        // instance name
-  std::string model;       // model name: SEQ/models/<model>.ply; instances may share one
+  int id = 0;                // instance id, > 0, as in the masks
+  std::string name;          // instance name
+  std::string model;         // model name: SEQ/models/<model>.ply; instances may share one
   int moves_from_frame = 0;  // first frame index in which it moves (information only)
 };
 
@@ -32,16 +31,16 @@ struct SequenceInfo {
 };
 
 struct SequenceOptions {
-  Intrinsics intrinsics;         // used when there is no sequence.json (TUM fr1/2/3 default preset)
-  double depth_scale = 5000.0;   // likewise
-  double max_assoc_dt = 0.02;    // s, rgb/depth association tolerance
+  Intrinsics intrinsics;        // used when there is no sequence.json (TUM fr1/2/3 default preset)
+  double depth_scale = 5000.0;  // likewise
+  double max_assoc_dt = 0.02;   // s, rgb/depth association tolerance
 };
 
 struct FrameEntry {
   int index = 0;
   double timestamp = 0.0;  // rgb timestamp, s
   double depth_timestamp = 0.0;
-  std::string rgb_path;    // relative to the sequence folder
+  std::string rgb_path;  // relative to the sequence folder
   std::string depth_path;
 };
 
@@ -75,7 +74,8 @@ class Sequence {
 };
 
 // Image readers with the checks above (exposed for the ground-truth loader and tools).
-cv::Mat ReadImageChecked(const std::filesystem::path& path, int expected_type, const Intrinsics& intr);
+cv::Mat ReadImageChecked(const std::filesystem::path& path, int expected_type,
+                         const Intrinsics& intr);
 
 SequenceInfo ParseSequenceJson(const Json& j, const std::string& source);
 Json SequenceInfoToJson(const SequenceInfo& info);

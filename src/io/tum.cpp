@@ -106,7 +106,8 @@ std::string FormatTumTrajectory(const std::vector<StampedPose>& poses, const std
 }
 
 std::vector<std::pair<size_t, size_t>> AssociateTimestamps(const std::vector<double>& a,
-                                                           const std::vector<double>& b, double max_dt) {
+                                                           const std::vector<double>& b,
+                                                           double max_dt) {
   struct Cand {
     double diff;
     size_t i, j;
@@ -119,9 +120,8 @@ std::vector<std::pair<size_t, size_t>> AssociateTimestamps(const std::vector<dou
       cands.push_back({std::abs(a[i] - b[j]), i, j});
     }
   }
-  std::stable_sort(cands.begin(), cands.end(), [](const Cand& x, const Cand& y) {
-    return x.diff < y.diff;
-  });
+  std::stable_sort(cands.begin(), cands.end(),
+                   [](const Cand& x, const Cand& y) { return x.diff < y.diff; });
   std::vector<char> used_a(a.size(), 0), used_b(b.size(), 0);
   std::vector<std::pair<size_t, size_t>> out;
   for (const auto& c : cands) {
@@ -133,11 +133,11 @@ std::vector<std::pair<size_t, size_t>> AssociateTimestamps(const std::vector<dou
   return out;
 }
 
-std::optional<Rigid3> InterpolatePose(const std::vector<StampedPose>& traj, double t, double max_gap) {
+std::optional<Rigid3> InterpolatePose(const std::vector<StampedPose>& traj, double t,
+                                      double max_gap) {
   if (traj.empty() || t < traj.front().timestamp || t > traj.back().timestamp) return std::nullopt;
-  auto it = std::lower_bound(traj.begin(), traj.end(), t, [](const StampedPose& p, double x) {
-    return p.timestamp < x;
-  });
+  auto it = std::lower_bound(traj.begin(), traj.end(), t,
+                             [](const StampedPose& p, double x) { return p.timestamp < x; });
   if (it->timestamp == t) return it->pose;
   const StampedPose& b = *it;
   const StampedPose& a = *(it - 1);

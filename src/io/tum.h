@@ -34,10 +34,12 @@ std::string FormatTimestamp(double t);  // fixed 6 decimals
 // One-to-one association of two sorted timestamp lists: pairs (i, j) with |a_i - b_j| <= max_dt,
 // chosen greedily by smallest difference (as TUM's associate.py), returned sorted by i.
 std::vector<std::pair<size_t, size_t>> AssociateTimestamps(const std::vector<double>& a,
-                                                           const std::vector<double>& b, double max_dt);
+                                                           const std::vector<double>& b,
+                                                           double max_dt);
 
 // Pose at time t by linear/slerp interpolation between the bracketing samples of a sorted
 // trajectory; nullopt if t is outside it or the bracketing samples are more than max_gap apart.
-std::optional<Rigid3> InterpolatePose(const std::vector<StampedPose>& traj, double t, double max_gap);
+std::optional<Rigid3> InterpolatePose(const std::vector<StampedPose>& traj, double t,
+                                      double max_gap);
 
 }  // namespace jr

@@ -40,7 +40,8 @@ TEST(TumTrajectory, RejectsWrongFieldCountAndNonUnitQuaternion) {
 TEST(TumTrajectory, RoundTripsThroughFormat) {
   std::vector<StampedPose> poses;
   for (int i = 0; i < 5; ++i) {
-    poses.push_back({i * 0.1, Rigid3(QuatFromRpyDeg(i * 10, -i * 5, i * 3), Eigen::Vector3d(i, -0.5 * i, 2))});
+    poses.push_back(
+        {i * 0.1, Rigid3(QuatFromRpyDeg(i * 10, -i * 5, i * 3), Eigen::Vector3d(i, -0.5 * i, 2))});
   }
   const auto back = ParseTumTrajectory(FormatTumTrajectory(poses, "test"), "mem");
   ASSERT_EQ(back.size(), poses.size());
@@ -73,8 +74,9 @@ TEST(Associate, RealFr1XyzListsPairEveryFrame) {
 }
 
 TEST(Interpolate, MidpointOfTwoPoses) {
-  std::vector<StampedPose> traj = {{0.0, Rigid3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0))},
-                                   {1.0, Rigid3(QuatFromRpyDeg(0, 0, 90), Eigen::Vector3d(2, 0, 0))}};
+  std::vector<StampedPose> traj = {
+      {0.0, Rigid3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0))},
+      {1.0, Rigid3(QuatFromRpyDeg(0, 0, 90), Eigen::Vector3d(2, 0, 0))}};
   auto p = InterpolatePose(traj, 0.5, 2.0);
   ASSERT_TRUE(p.has_value());
   EXPECT_NEAR(p->translation.x(), 1.0, 1e-12);

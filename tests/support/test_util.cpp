@@ -14,7 +14,8 @@ namespace jr::test {
 TempDir::TempDir() {
   std::random_device rd;
   for (int attempt = 0; attempt < 100; ++attempt) {
-    path_ = fs::temp_directory_path() / ("jr_test_" + std::to_string(::getpid()) + "_" + std::to_string(rd()));
+    path_ = fs::temp_directory_path() /
+            ("jr_test_" + std::to_string(::getpid()) + "_" + std::to_string(rd()));
     if (fs::create_directory(path_)) return;
   }
   throw std::runtime_error("cannot create a temporary folder");

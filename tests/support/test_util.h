@@ -21,8 +21,8 @@ class TempDir {
   fs::path path_;
 };
 
-fs::path SourceDir();                // the repository root
-fs::path BinDir();                   // build/bin (the jointrecon binary)
+fs::path SourceDir();  // the repository root
+fs::path BinDir();     // build/bin (the jointrecon binary)
 std::string ReadFile(const fs::path& p);
 void WriteFile(const fs::path& p, const std::string& s);
 // Runs a shell command, returns its exit status (0-255), stdout+stderr into *output.
