@@ -1,0 +1,104 @@
+#pragma once
+// Correspondence search (paper, "Frame-based Registration" and the prediction-based matching of
+// "Segment-based Registration"): SIFT descriptor matching with Lowe's ratio test, exact or
+// approximate; plane association under a pose hypothesis; point matching by projection with a
+// predicted pose.
+#include <cstdint>
+#include <opencv2/core/mat.hpp>
+#include <vector>
+
+#include "frontend/types.h"
+#include "geometry/camera.h"
+#include "geometry/rigid3.h"
+#include "registration/landmarks.h"
+
+namespace jr {
+
+struct DescriptorMatch {
+  int query = -1;        // row of the query (frame) descriptors
+  int train = -1;        // row of the train (landmark) descriptors
+  float distance = 0.f;  // L2 descriptor distance
+};
+
+struct MatcherOptions {
+  enum class Method : uint8_t { kExact, kApproximate };
+  Method method = Method::kApproximate;
+  double ratio = 0.8;          // Lowe ratio on L2 distances, (0, 1]; 1 disables the test
+  bool mutual = false;         // exact: the landmark's nearest query must be this query;
+                               // approximate: one-to-one (each landmark keeps its closest query)
+  double max_distance = 1e30;  // absolute L2 bound on accepted matches, > 0
+  // Approximate matcher: an inverted file over a k-means coarse quantiser (Jegou et al.), exact
+  // distances inside the probed lists. Deterministic for a given seed.
+  int ivf_lists = 0;          // coarse cells; 0 = round(sqrt(n_train)), >= 0
+  int ivf_probes = 8;         // cells scanned per query, >= 1
+  int kmeans_iterations = 6;  // Lloyd iterations, >= 1
+  int kmeans_sample = 4096;   // training rows sampled for k-means, >= 1
+  int exact_below = 512;      // train sets smaller than this are searched exactly, >= 0
+  uint64_t seed = 1;          // k-means initialisation
+  void Check() const;
+};
+
+// A searchable landmark descriptor set. Build once per landmark set, query many times.
+class DescriptorIndex {
+ public:
+  DescriptorIndex(const cv::Mat& train, const MatcherOptions& options);
+  // Two nearest neighbours and the ratio test; matches sorted by query.
+  std::vector<DescriptorMatch> Match(const cv::Mat& query) const;
+  int size() const { return rows_; }
+  int dim() const { return dim_; }
+  bool approximate() const { return !list_offsets_.empty(); }
+
+ private:
+  MatcherOptions options_;
+  int rows_ = 0, dim_ = 0;
+  std::vector<float> data_;        // train rows (IVF: reordered by list)
+  std::vector<int> original_row_;  // IVF: data_ row -> train row
+  std::vector<float> centroids_;   // IVF: ivf_lists x dim
+  std::vector<int> list_offsets_;  // IVF: lists + 1 offsets into data_ rows
+};
+
+// Builds an index with `options` and matches (convenience for one-shot matching).
+std::vector<DescriptorMatch> MatchDescriptors(const cv::Mat& query, const cv::Mat& train,
+                                              const MatcherOptions& options);
+
+// Fraction of `reference` matches (query -> train) also present in `candidate`; 1 if empty.
+double MatchRecall(const std::vector<DescriptorMatch>& reference,
+                   const std::vector<DescriptorMatch>& candidate);
+
+// Squared L2 distance between float vectors (AVX2/FMA when the CPU has it).
+float SquaredL2(const float* a, const float* b, int n);
+
+struct PlaneMatchOptions {
+  double max_angle_deg = 5.0;  // between the transformed measurement normal and the landmark's
+  double max_offset_m = 0.05;  // |d| difference in the map frame
+  void Check() const;
+};
+
+struct IndexPair {
+  int measurement = -1;
+  int landmark = -1;
+};
+
+// One-to-one plane association under map_from_camera: pairs within both thresholds, greedily by
+// normalised cost (angle / max_angle + offset / max_offset).
+std::vector<IndexPair> MatchPlanes(const std::vector<PlaneMeasurement>& measurements,
+                                   const std::vector<PlaneLandmark>& landmarks,
+                                   const Rigid3& map_from_camera, const PlaneMatchOptions& options);
+
+struct ProjectionMatchOptions {
+  double radius_px = 15.0;     // search radius around the projected landmark, > 0
+  double ratio = 0.9;          // ratio test among the candidates in the radius, (0, 1]
+  double max_distance = 1e30;  // absolute L2 descriptor bound, > 0
+  double min_depth_m = 0.05;   // landmarks closer than this (or behind) are not projected
+  void Check() const;
+};
+
+// Prediction-based matching: projects the landmarks with the predicted pose and matches each
+// frame point to the descriptor-nearest landmark within the radius (one-to-one per landmark).
+// query = FrameFeatures::points index, train = LandmarkSet::points index.
+std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame, const LandmarkSet& map,
+                                               const Rigid3& map_from_camera,
+                                               const Intrinsics& camera,
+                                               const ProjectionMatchOptions& options);
+
+}  // namespace jr
