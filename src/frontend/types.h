@@ -2,11 +2,10 @@
 // What the front end extracts from one RGB-D frame (paper, "Methodology"): point measurements (3D
 // where the depth is valid, 2D otherwise), plane measurements, and segments that group 3D points
 // and planes (segments never hold 2D points). All geometry is in the camera's optical frame.
-#include <cstdint>
-#include <vector>
-
 #include <Eigen/Core>
+#include <cstdint>
 #include <opencv2/core/mat.hpp>
+#include <vector>
 
 namespace jr {
 
@@ -14,15 +13,15 @@ struct PointMeasurement {
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // keypoint, px (pixel-centre convention, camera.h)
   bool has_depth = false;                        // true: 3D point; false: 2D point
   Eigen::Vector3d p_in_camera = Eigen::Vector3d::Zero();  // m, valid when has_depth
-  double sigma_z = 0.0;                          // m, depth std 1.425e-3 Z^2 (0 for 2D points)
-  int segment = -1;                              // index into FrameFeatures::segments, or -1
+  double sigma_z = 0.0;                           // m, depth std 1.425e-3 Z^2 (0 for 2D points)
+  int segment = -1;                               // index into FrameFeatures::segments, or -1
   float size = 0.f, angle = 0.f, response = 0.f;  // SIFT keypoint attributes
   int octave = 0;
 };
 
 struct PlaneMeasurement {
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit; n.x + d = 0 in the camera frame,
-  double d = 0.0;                                     // oriented towards the camera (d > 0)
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   // unit; n.x + d = 0 in the camera frame,
+  double d = 0.0;                                      // oriented towards the camera (d > 0)
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // m
   int pixel_count = 0;
   double mse = 0.0;  // m^2, mean squared point-to-plane distance of its inlier pixels

@@ -1,0 +1,135 @@
+// Front-end benchmarks on a 640x480 synthetic room (floor, wall, box, sphere) with procedural
+// textures and Kinect depth noise, generated here with a fixed seed (tests/frontend/
+// synthetic_scene.h): points (SIFT, both presets), planes (the three AHC phases as counters),
+// depth segments, segment grouping, VLAD, and the whole front end with 1 and 2 threads.
+// OpenCV's own thread pool is set to 1 thread so that "threads" means the front end's threads.
+#include <benchmark/benchmark.h>
+
+#include <opencv2/core/utility.hpp>
+
+#include "frontend/frontend.h"
+#include "frontend/procedural.h"
+#include "tests/frontend/synthetic_scene.h"
+
+namespace jr {
+namespace {
+
+const test::SynthFrame& Frame() {
+  static const test::SynthFrame frame = test::RenderSynth(test::RoomScene(true), true, 42);
+  return frame;
+}
+const Intrinsics& Intr() {
+  static const Intrinsics k;
+  return k;
+}
+const cv::Mat& Depth() {
+  static const cv::Mat d = SanitizeDepth(Frame().depth, 0.3, 6.0);
+  return d;
+}
+const Vocabulary& Vocab() {
+  static const Vocabulary v = [] {
+    PointOptions po;
+    cv::Mat all;
+    for (uint64_t s = 0; s < 6; ++s) {
+      const PointResult p =
+          ExtractPoints(MakeProceduralImage(640, 480, 500 + s), cv::Mat(), Intrinsics(), po);
+      all.push_back(p.descriptors);
+    }
+    KMeansOptions ko;
+    ko.max_iterations = 20;
+    return TrainVocabulary(all, ko, "sift", "bench");
+  }();
+  return v;
+}
+
+void BM_Points(benchmark::State& state) {
+  cv::setNumThreads(1);
+  PointOptions o;
+  o.upsample = state.range(0) != 0;
+  size_t n = 0, n3 = 0;
+  for (auto _ : state) {
+    const PointResult r = ExtractPoints(Frame().bgr, Depth(), Intr(), o);
+    n = r.points.size();
+    n3 = 0;
+    for (const auto& p : r.points) n3 += p.has_depth;
+  }
+  state.counters["keypoints"] = static_cast<double>(n);
+  state.counters["points_3d"] = static_cast<double>(n3);
+}
+BENCHMARK(BM_Points)->ArgName("upsample")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+void BM_Planes(benchmark::State& state) {
+  double init = 0, merge = 0, refine = 0;
+  size_t planes = 0;
+  PlaneWorkspace ws;
+  for (auto _ : state) {
+    const PlaneResult r = ExtractPlanes(Depth(), Intr(), PlaneOptions(), &ws);
+    init += r.init_ms;
+    merge += r.merge_ms;
+    refine += r.refine_ms;
+    planes = r.planes.size();
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["init_ms"] = init / n;
+  state.counters["merge_ms"] = merge / n;
+  state.counters["refine_ms"] = refine / n;
+  state.counters["planes"] = static_cast<double>(planes);
+}
+BENCHMARK(BM_Planes)->Unit(benchmark::kMillisecond);
+
+void BM_DepthSegments(benchmark::State& state) {
+  const PlaneResult planes = ExtractPlanes(Depth(), Intr(), PlaneOptions());
+  size_t n = 0;
+  for (auto _ : state) {
+    const DepthSegmentResult r =
+        ExtractDepthSegments(Depth(), planes.labels, DepthSegmentOptions());
+    n = r.pixel_counts.size();
+  }
+  state.counters["segments"] = static_cast<double>(n);
+}
+BENCHMARK(BM_DepthSegments)->Unit(benchmark::kMillisecond);
+
+void BM_Vlad(benchmark::State& state) {
+  cv::setNumThreads(1);
+  FrontendOptions o;
+  const FrontendResult fr = ExtractFrameFeatures(Frame().bgr, Frame().depth, Intr(), o);
+  const Vocabulary& vocab = Vocab();
+  for (auto _ : state) {
+    FrameFeatures f = fr.features;
+    ComputeSegmentVlads(vocab, "sift", VladOptions(), &f);
+    benchmark::DoNotOptimize(f.segments.data());
+  }
+  state.counters["segments"] = static_cast<double>(fr.features.segments.size());
+  state.counters["points"] = static_cast<double>(fr.features.points.size());
+}
+BENCHMARK(BM_Vlad)->Unit(benchmark::kMillisecond);
+
+void BM_FrontEnd(benchmark::State& state) {
+  cv::setNumThreads(1);
+  FrontendOptions o;
+  o.num_threads = static_cast<int>(state.range(0));
+  o.points.upsample = state.range(1) != 0;
+  const Vocabulary& vocab = Vocab();
+  FrontendTimings t;
+  for (auto _ : state) {
+    const FrontendResult r = ExtractFrameFeatures(Frame().bgr, Frame().depth, Intr(), o, &vocab);
+    t = r.timings;
+  }
+  state.counters["points_ms"] = t.points_ms;
+  state.counters["planes_ms"] = t.planes_ms;
+  state.counters["dseg_ms"] = t.depth_segments_ms;
+  state.counters["vlad_ms"] = t.vlad_ms;
+}
+BENCHMARK(BM_FrontEnd)
+    ->ArgNames({"threads", "upsample"})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+}  // namespace
+}  // namespace jr
+
+BENCHMARK_MAIN();

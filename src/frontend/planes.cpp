@@ -1,0 +1,479 @@
+#include "frontend/planes.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <queue>
+
+#include "core/error.h"
+#include "core/timer.h"
+
+namespace jr {
+namespace {
+
+// Running first and second moments of a point set: a plane fit of the union of two sets is the
+// fit of the summed moments, which is what makes AHC merging cheap.
+struct Moments {
+  double n = 0.0;
+  double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
+  void Add(double x, double y, double z) {
+    n += 1.0;
+    sx += x;
+    sy += y;
+    sz += z;
+    sxx += x * x;
+    sxy += x * y;
+    sxz += x * z;
+    syy += y * y;
+    syz += y * z;
+    szz += z * z;
+  }
+  Moments& operator+=(const Moments& o) {
+    n += o.n;
+    sx += o.sx;
+    sy += o.sy;
+    sz += o.sz;
+    sxx += o.sxx;
+    sxy += o.sxy;
+    sxz += o.sxz;
+    syy += o.syy;
+    syz += o.syz;
+    szz += o.szz;
+    return *this;
+  }
+  Eigen::Vector3d Mean() const { return Eigen::Vector3d(sx, sy, sz) / n; }
+  Eigen::Matrix3d Covariance() const {
+    const Eigen::Vector3d m = Mean();
+    Eigen::Matrix3d c;
+    c(0, 0) = sxx / n - m.x() * m.x();
+    c(0, 1) = c(1, 0) = sxy / n - m.x() * m.y();
+    c(0, 2) = c(2, 0) = sxz / n - m.x() * m.z();
+    c(1, 1) = syy / n - m.y() * m.y();
+    c(1, 2) = c(2, 1) = syz / n - m.y() * m.z();
+    c(2, 2) = szz / n - m.z() * m.z();
+    return c;
+  }
+};
+
+struct PlaneFit {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  double d = 0.0;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double mse = 0.0;  // smallest eigenvalue of the covariance = mean squared orthogonal distance
+};
+
+PlaneFit Fit(const Moments& m) {
+  PlaneFit f;
+  f.centroid = m.Mean();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(m.Covariance());
+  f.mse = std::max(0.0, es.eigenvalues()(0));
+  f.normal = es.eigenvectors().col(0).normalized();
+  f.d = -f.normal.dot(f.centroid);
+  if (f.d < 0.0) {  // orient towards the camera (the origin is on the positive side)
+    f.normal = -f.normal;
+    f.d = -f.d;
+  }
+  return f;
+}
+
+// The smallest eigenvalue of a symmetric 3x3 matrix (closed form, Smith 1961): the MSE of the
+// plane fit without the eigenvectors, which the merge loop needs for every candidate pair.
+double SmallestEigenvalue(const Eigen::Matrix3d& a) {
+  const double p1 = a(0, 1) * a(0, 1) + a(0, 2) * a(0, 2) + a(1, 2) * a(1, 2);
+  const double q = a.trace() / 3.0;
+  if (p1 <= 1e-30 * (q * q + 1e-300)) return std::min({a(0, 0), a(1, 1), a(2, 2)});
+  const double p2 = (a(0, 0) - q) * (a(0, 0) - q) + (a(1, 1) - q) * (a(1, 1) - q) +
+                    (a(2, 2) - q) * (a(2, 2) - q) + 2.0 * p1;
+  const double p = std::sqrt(p2 / 6.0);
+  const Eigen::Matrix3d b = (a - q * Eigen::Matrix3d::Identity()) / p;
+  const double r = std::clamp(b.determinant() / 2.0, -1.0, 1.0);
+  const double phi = std::acos(r) / 3.0;
+  return q + 2.0 * p * std::cos(phi + 2.0 * M_PI / 3.0);
+}
+
+struct Node {
+  Moments m;
+  PlaneFit fit;
+  std::vector<int> nbrs;
+  bool alive = true;
+};
+
+struct HeapEntry {
+  double mse;
+  int node;
+  bool operator>(const HeapEntry& o) const {
+    return mse != o.mse ? mse > o.mse : node > o.node;  // ties by id: deterministic
+  }
+};
+
+int FindRoot(std::vector<int>& parent, int i) {
+  while (parent[static_cast<size_t>(i)] != i) {
+    parent[static_cast<size_t>(i)] = parent[static_cast<size_t>(parent[static_cast<size_t>(i)])];
+    i = parent[static_cast<size_t>(i)];
+  }
+  return i;
+}
+
+// Replaces a and b by c in a neighbour list (c appears once).
+void Relink(std::vector<int>& nbrs, int a, int b, int c) {
+  size_t out = 0;
+  bool have_c = false;
+  for (size_t i = 0; i < nbrs.size(); ++i) {
+    int x = nbrs[i];
+    if (x == a || x == b) x = c;
+    if (x == c) {
+      if (have_c) continue;
+      have_c = true;
+    }
+    nbrs[out++] = x;
+  }
+  nbrs.resize(out);
+}
+
+void Dedupe(std::vector<int>& v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+}
+
+}  // namespace
+
+void PlaneOptions::Check() const {
+  JR_CHECK(block_size >= 3 && block_size <= 64, "planes.block_size must be in [3, 64], got ",
+           block_size);
+  JR_CHECK(max_missing_per_block >= 0 && max_missing_per_block < block_size * block_size,
+           "planes.max_missing_per_block must be in [0, block_size^2), got ",
+           max_missing_per_block);
+  discontinuity.Check("planes.discontinuity");
+  JR_CHECK(mse_k_sigma >= 0.0, "planes.mse_k_sigma must be >= 0, got ", mse_k_sigma);
+  JR_CHECK(mse_eps_m >= 0.0, "planes.mse_eps_m must be >= 0, got ", mse_eps_m);
+  JR_CHECK(mse_k_sigma > 0.0 || mse_eps_m > 0.0,
+           "planes: mse_k_sigma and mse_eps_m cannot both be 0");
+  JR_CHECK(max_merge_angle_deg > 0.0 && max_merge_angle_deg <= 180.0,
+           "planes.max_merge_angle_deg must be in (0, 180], got ", max_merge_angle_deg);
+  JR_CHECK(min_plane_pixels >= 1, "planes.min_plane_pixels must be >= 1, got ", min_plane_pixels);
+  JR_CHECK(refine_k_sigma > 0.0, "planes.refine_k_sigma must be > 0, got ", refine_k_sigma);
+}
+
+PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
+                          const PlaneOptions& options, PlaneWorkspace* workspace) {
+  options.Check();
+  PlaneResult result;
+  if (depth.empty()) return result;
+  JR_CHECK(depth.type() == CV_32FC1, "ExtractPlanes: depth must be CV_32FC1, got type ",
+           depth.type());
+  JR_CHECK(depth.cols == intrinsics.width && depth.rows == intrinsics.height,
+           "ExtractPlanes: depth is ", depth.cols, "x", depth.rows, " but the intrinsics say ",
+           intrinsics.width, "x", intrinsics.height);
+  const int w = depth.cols, h = depth.rows;
+  result.labels = cv::Mat(h, w, CV_32S, cv::Scalar(-1));
+
+  // ---- Phase 1: organised point cloud, blocks, graph.
+  Timer timer;
+  // Depth with every invalid value as 0, and the rays: a pixel's point is (rx[u] z, ry[v] z, z).
+  PlaneWorkspace local;
+  PlaneWorkspace& ws = workspace ? *workspace : local;
+  std::vector<float>& zbuf = ws.z;
+  zbuf.resize(static_cast<size_t>(w) * h);
+  std::vector<float> ray_x(static_cast<size_t>(w)), ray_y(static_cast<size_t>(h));
+  for (int u = 0; u < w; ++u) ray_x[u] = static_cast<float>((u - intrinsics.cx) / intrinsics.fx);
+  for (int v = 0; v < h; ++v) ray_y[v] = static_cast<float>((v - intrinsics.cy) / intrinsics.fy);
+  for (int v = 0; v < h; ++v) {
+    const float* zr = depth.ptr<float>(v);
+    float* out = &zbuf[static_cast<size_t>(v) * w];
+    for (int u = 0; u < w; ++u) out[u] = ValidDepth(zr[u]) ? zr[u] : 0.f;
+  }
+  auto z_at = [&](int u, int v) { return zbuf[static_cast<size_t>(v) * w + u]; };
+  auto discontinuous = [&](float a, float b) {
+    return std::fabs(a - b) > options.discontinuity.Threshold(std::min(a, b));
+  };
+
+  const int bs = options.block_size;
+  const int bw = w / bs, bh = h / bs;  // a partial last row/column of blocks is left to phase 3
+  result.num_blocks = bw * bh;
+  std::vector<Node> nodes(static_cast<size_t>(bw * bh));
+  nodes.reserve(nodes.size() * 2);  // merging adds at most one node per block
+  std::vector<char> block_valid(static_cast<size_t>(bw * bh), 0);
+  for (int by = 0; by < bh; ++by) {
+    for (int bx = 0; bx < bw; ++bx) {
+      Moments m;
+      int missing = 0;
+      bool broken = false;
+      for (int v = by * bs; v < (by + 1) * bs && !broken; ++v) {
+        for (int u = bx * bs; u < (bx + 1) * bs; ++u) {
+          const float z = z_at(u, v);
+          if (z <= 0.f) {
+            if (++missing > options.max_missing_per_block) {
+              broken = true;
+              break;
+            }
+            continue;
+          }
+          if (u + 1 < (bx + 1) * bs && z_at(u + 1, v) > 0.f && discontinuous(z, z_at(u + 1, v))) {
+            broken = true;
+            break;
+          }
+          if (v + 1 < (by + 1) * bs && z_at(u, v + 1) > 0.f && discontinuous(z, z_at(u, v + 1))) {
+            broken = true;
+            break;
+          }
+          m.Add(ray_x[u] * z, ray_y[v] * z, z);
+        }
+      }
+      if (broken || m.n < 3) continue;
+      Node& node = nodes[static_cast<size_t>(by * bw + bx)];
+      node.m = m;
+      node.fit = Fit(m);
+      if (node.fit.mse > options.MseThreshold(node.fit.centroid.z())) continue;
+      block_valid[static_cast<size_t>(by * bw + bx)] = 1;
+    }
+  }
+  std::priority_queue<HeapEntry, std::vector<HeapEntry>, std::greater<HeapEntry>> heap;
+  for (int by = 0; by < bh; ++by) {
+    for (int bx = 0; bx < bw; ++bx) {
+      const int i = by * bw + bx;
+      Node& node = nodes[static_cast<size_t>(i)];
+      if (!block_valid[static_cast<size_t>(i)]) {
+        node.alive = false;
+        continue;
+      }
+      ++result.num_valid_blocks;
+      if (bx > 0 && block_valid[static_cast<size_t>(i - 1)]) node.nbrs.push_back(i - 1);
+      if (bx + 1 < bw && block_valid[static_cast<size_t>(i + 1)]) node.nbrs.push_back(i + 1);
+      if (by > 0 && block_valid[static_cast<size_t>(i - bw)]) node.nbrs.push_back(i - bw);
+      if (by + 1 < bh && block_valid[static_cast<size_t>(i + bw)]) node.nbrs.push_back(i + bw);
+      heap.push({node.fit.mse, i});
+    }
+  }
+  result.init_ms = timer.ElapsedMs();
+
+  // ---- Phase 2: AHC merging.
+  timer.Reset();
+  const double cos_merge = std::cos(options.max_merge_angle_deg * M_PI / 180.0);
+  std::vector<int> parent(nodes.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<int> final_nodes;  // nodes that became planes (block-level)
+  while (!heap.empty()) {
+    const HeapEntry top = heap.top();
+    heap.pop();
+    const int a = top.node;
+    if (!nodes[static_cast<size_t>(a)].alive) continue;
+    // Candidate ranking by n^T C n with either node's normal: an upper bound on the merged
+    // MSE (the smallest eigenvalue of C) that is tight for neighbours on the same plane and
+    // ~30x cheaper than the eigenvalue; the winner is then tested with its exact MSE.
+    int best = -1;
+    Moments best_m;
+    double best_score = 1e300;
+    const Eigen::Vector3d na_normal = nodes[static_cast<size_t>(a)].fit.normal;
+    for (const int b : nodes[static_cast<size_t>(a)].nbrs) {
+      const Node& nb = nodes[static_cast<size_t>(b)];
+      if (std::fabs(nb.fit.normal.dot(na_normal)) < cos_merge) continue;
+      Moments m = nodes[static_cast<size_t>(a)].m;
+      m += nb.m;
+      const Eigen::Matrix3d cov = m.Covariance();
+      const double score =
+          std::min(na_normal.dot(cov * na_normal), nb.fit.normal.dot(cov * nb.fit.normal));
+      if (score < best_score || (score == best_score && b < best)) {
+        best = b;
+        best_m = m;
+        best_score = score;
+      }
+    }
+    if (best >= 0 &&
+        SmallestEigenvalue(best_m.Covariance()) > options.MseThreshold(best_m.sz / best_m.n)) {
+      best = -1;
+    }
+    PlaneFit best_fit;
+    if (best >= 0) best_fit = Fit(best_m);
+    if (best < 0) {
+      // Final: it can merge with nothing; keep it if it is large enough, detach it either way.
+      Node& na = nodes[static_cast<size_t>(a)];
+      na.alive = false;
+      if (na.m.n >= options.min_plane_pixels) final_nodes.push_back(a);
+      for (const int b : na.nbrs) {
+        auto& nn = nodes[static_cast<size_t>(b)].nbrs;
+        nn.erase(std::remove(nn.begin(), nn.end(), a), nn.end());
+      }
+      na.nbrs.clear();
+      continue;
+    }
+    const int c = static_cast<int>(nodes.size());
+    Node merged;
+    merged.m = best_m;
+    merged.fit = best_fit;
+    merged.nbrs = nodes[static_cast<size_t>(a)].nbrs;
+    merged.nbrs.insert(merged.nbrs.end(), nodes[static_cast<size_t>(best)].nbrs.begin(),
+                       nodes[static_cast<size_t>(best)].nbrs.end());
+    merged.nbrs.erase(std::remove_if(merged.nbrs.begin(), merged.nbrs.end(),
+                                     [&](int x) { return x == a || x == best; }),
+                      merged.nbrs.end());
+    Dedupe(merged.nbrs);
+    for (const int x : merged.nbrs) Relink(nodes[static_cast<size_t>(x)].nbrs, a, best, c);
+    nodes[static_cast<size_t>(a)].alive = false;
+    nodes[static_cast<size_t>(best)].alive = false;
+    nodes[static_cast<size_t>(a)].nbrs.clear();
+    nodes[static_cast<size_t>(best)].nbrs.clear();
+    parent.push_back(c);
+    parent[static_cast<size_t>(a)] = c;
+    parent[static_cast<size_t>(best)] = c;
+    heap.push({merged.fit.mse, c});
+    nodes.push_back(std::move(merged));
+  }
+  // Block -> plane (block-level).
+  std::vector<int> root_plane(nodes.size(), -1);
+  for (size_t k = 0; k < final_nodes.size(); ++k) {
+    root_plane[static_cast<size_t>(final_nodes[k])] = static_cast<int>(k);
+  }
+  std::vector<int> block_plane(static_cast<size_t>(bw * bh), -1);
+  for (int i = 0; i < bw * bh; ++i) {
+    if (block_valid[static_cast<size_t>(i)]) {
+      block_plane[static_cast<size_t>(i)] = root_plane[static_cast<size_t>(FindRoot(parent, i))];
+    }
+  }
+  result.merge_ms = timer.ElapsedMs();
+
+  // ---- Phase 3: pixel-level refinement.
+  timer.Reset();
+  const int num_planes = static_cast<int>(final_nodes.size());
+  std::vector<PlaneFit> fits(static_cast<size_t>(num_planes));
+  for (int k = 0; k < num_planes; ++k) {
+    fits[static_cast<size_t>(k)] =
+        nodes[static_cast<size_t>(final_nodes[static_cast<size_t>(k)])].fit;
+  }
+  std::vector<int>& labels = ws.labels;
+  labels.assign(static_cast<size_t>(w) * h, -1);
+  std::vector<unsigned char>& core = ws.core;
+  core.assign(static_cast<size_t>(w) * h, 0);
+  auto fill_block = [&](int bx, int by, int k, bool is_core) {
+    for (int v = by * bs; v < (by + 1) * bs; ++v) {
+      for (int u = bx * bs; u < (bx + 1) * bs; ++u) {
+        const size_t i = static_cast<size_t>(v) * w + u;
+        if (zbuf[i] <= 0.f) continue;
+        labels[i] = k;
+        core[i] = is_core;
+      }
+    }
+  };
+  if (!options.refine) {
+    for (int by = 0; by < bh; ++by) {
+      for (int bx = 0; bx < bw; ++bx) {
+        const int k = block_plane[static_cast<size_t>(by * bw + bx)];
+        if (k >= 0) fill_block(bx, by, k, true);
+      }
+    }
+  } else {
+    // Erode: a block keeps its pixels only if its 4 neighbours are in the same plane (the image
+    // border does not erode). A plane without any interior block keeps all its blocks.
+    std::vector<char> has_core(static_cast<size_t>(num_planes), 0);
+    auto same = [&](int bx, int by, int k) {
+      if (bx < 0 || by < 0 || bx >= bw || by >= bh) return true;
+      return block_plane[static_cast<size_t>(by * bw + bx)] == k;
+    };
+    std::vector<char> block_core(static_cast<size_t>(bw * bh), 0);
+    for (int by = 0; by < bh; ++by) {
+      for (int bx = 0; bx < bw; ++bx) {
+        const int k = block_plane[static_cast<size_t>(by * bw + bx)];
+        if (k < 0) continue;
+        if (same(bx - 1, by, k) && same(bx + 1, by, k) && same(bx, by - 1, k) &&
+            same(bx, by + 1, k)) {
+          block_core[static_cast<size_t>(by * bw + bx)] = 1;
+          has_core[static_cast<size_t>(k)] = 1;
+        }
+      }
+    }
+    for (int by = 0; by < bh; ++by) {
+      for (int bx = 0; bx < bw; ++bx) {
+        const int k = block_plane[static_cast<size_t>(by * bw + bx)];
+        if (k < 0) continue;
+        if (block_core[static_cast<size_t>(by * bw + bx)] || !has_core[static_cast<size_t>(k)]) {
+          fill_block(bx, by, k, true);
+        }
+      }
+    }
+    // Grow from the cores: a pixel may be taken over by a plane it is closer to.
+    std::vector<float>& best = ws.best;
+    best.assign(static_cast<size_t>(w) * h, 1e30f);
+    std::vector<int>& queue = ws.queue;
+    queue.clear();
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const size_t i = static_cast<size_t>(v) * w + u;
+        if (labels[i] < 0) continue;
+        best[i] = 0.f;
+        const bool border =
+            (u > 0 && labels[i - 1] != labels[i]) || (u + 1 < w && labels[i + 1] != labels[i]) ||
+            (v > 0 && labels[i - w] != labels[i]) || (v + 1 < h && labels[i + w] != labels[i]);
+        if (border) queue.push_back(static_cast<int>(i));
+      }
+    }
+    const float k_sigma = static_cast<float>(options.refine_k_sigma);
+    for (size_t head = 0; head < queue.size(); ++head) {
+      const int i = queue[head];
+      const int k = labels[static_cast<size_t>(i)];
+      const PlaneFit& f = fits[static_cast<size_t>(k)];
+      const float zi = zbuf[static_cast<size_t>(i)];
+      const int u = i % w, v = i / w;
+      const int nb[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1,
+                         v + 1 < h ? i + w : -1};
+      for (const int j : nb) {
+        if (j < 0) continue;
+        const size_t sj = static_cast<size_t>(j);
+        if (core[sj] || labels[sj] == k) continue;
+        const float zj = zbuf[sj];
+        if (zj <= 0.f || discontinuous(zi, zj)) continue;
+        const int uj = j % w, vj = j / w;
+        const float dist =
+            std::fabs(static_cast<float>(f.normal.x()) * ray_x[static_cast<size_t>(uj)] * zj +
+                      static_cast<float>(f.normal.y()) * ray_y[static_cast<size_t>(vj)] * zj +
+                      static_cast<float>(f.normal.z()) * zj + static_cast<float>(f.d));
+        if (dist > k_sigma * static_cast<float>(DepthSigma(zj)) || dist >= best[sj]) continue;
+        best[sj] = dist;
+        labels[sj] = k;
+        queue.push_back(j);
+      }
+    }
+  }
+
+  // Re-fit each plane to its final pixels; drop the small ones; order by size.
+  std::vector<Moments> moments(static_cast<size_t>(num_planes));
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      const int k = labels[i];
+      if (k >= 0)
+        moments[static_cast<size_t>(k)].Add(ray_x[u] * zbuf[i], ray_y[v] * zbuf[i], zbuf[i]);
+    }
+  }
+  std::vector<int> order;
+  for (int k = 0; k < num_planes; ++k) {
+    if (moments[static_cast<size_t>(k)].n >= options.min_plane_pixels) order.push_back(k);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return moments[static_cast<size_t>(a)].n > moments[static_cast<size_t>(b)].n;
+  });
+  std::vector<int> remap(static_cast<size_t>(num_planes), -1);
+  for (size_t r = 0; r < order.size(); ++r) {
+    const int k = order[r];
+    remap[static_cast<size_t>(k)] = static_cast<int>(r);
+    const PlaneFit f = Fit(moments[static_cast<size_t>(k)]);
+    PlaneMeasurement p;
+    p.normal = f.normal;
+    p.d = f.d;
+    p.centroid = f.centroid;
+    p.pixel_count = static_cast<int>(moments[static_cast<size_t>(k)].n);
+    p.mse = f.mse;
+    result.planes.push_back(p);
+  }
+  for (int v = 0; v < h; ++v) {
+    int* out = result.labels.ptr<int>(v);
+    for (int u = 0; u < w; ++u) {
+      const int k = labels[static_cast<size_t>(v) * w + u];
+      out[u] = k >= 0 ? remap[static_cast<size_t>(k)] : -1;
+    }
+  }
+  result.refine_ms = timer.ElapsedMs();
+  return result;
+}
+
+}  // namespace jr

@@ -1,0 +1,136 @@
+#include "frontend/points.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "core/timer.h"
+
+namespace jr {
+
+void PointOptions::Check() const {
+  JR_CHECK(max_features >= 1, "points.max_features must be >= 1, got ", max_features);
+  JR_CHECK(n_octave_layers >= 1, "points.n_octave_layers must be >= 1, got ", n_octave_layers);
+  JR_CHECK(contrast_threshold > 0.0, "points.contrast_threshold must be > 0, got ",
+           contrast_threshold);
+  JR_CHECK(edge_threshold > 0.0, "points.edge_threshold must be > 0, got ", edge_threshold);
+  JR_CHECK(sigma > 0.0, "points.sigma must be > 0, got ", sigma);
+  JR_CHECK(depth_window_radius >= 0 && depth_window_radius <= 10,
+           "points.depth_window_radius must be in [0, 10], got ", depth_window_radius);
+  JR_CHECK(min_depth_support >= 1, "points.min_depth_support must be >= 1, got ",
+           min_depth_support);
+  depth_consistency.Check("points.depth_consistency");
+}
+
+float RobustDepth(const cv::Mat& depth, double u, double v, const PointOptions& options) {
+  if (depth.empty()) return 0.f;
+  const int uc = static_cast<int>(std::lround(u)), vc = static_cast<int>(std::lround(v));
+  if (uc < 0 || vc < 0 || uc >= depth.cols || vc >= depth.rows) return 0.f;
+  const int r = options.depth_window_radius;
+  float window[21 * 21];
+  int n = 0;
+  float nearest = 0.f;
+  for (int y = std::max(0, vc - r); y <= std::min(depth.rows - 1, vc + r); ++y) {
+    const float* row = depth.ptr<float>(y);
+    for (int x = std::max(0, uc - r); x <= std::min(depth.cols - 1, uc + r); ++x) {
+      const float z = row[x];
+      if (!ValidDepth(z)) continue;
+      window[n++] = z;
+      if (nearest == 0.f || z < nearest) nearest = z;
+    }
+  }
+  if (n == 0) return 0.f;
+  const float centre = depth.at<float>(vc, uc);
+  // The centre decides which surface the keypoint is on; without it, the nearest surface is the
+  // likely one (a keypoint on an occluding contour belongs to the occluder).
+  const float ref = ValidDepth(centre) ? centre : nearest;
+  const float tol = static_cast<float>(options.depth_consistency.Threshold(ref));
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    if (std::fabs(window[i] - ref) <= tol) window[m++] = window[i];
+  }
+  if (m < options.min_depth_support) return 0.f;
+  std::nth_element(window, window + m / 2, window + m);
+  return window[m / 2];
+}
+
+void ToRootSift(cv::Mat& descriptors) {
+  JR_CHECK(descriptors.empty() || descriptors.type() == CV_32F,
+           "RootSIFT needs CV_32F descriptors, got type ", descriptors.type());
+  for (int i = 0; i < descriptors.rows; ++i) {
+    float* row = descriptors.ptr<float>(i);
+    double l1 = 0.0;
+    for (int j = 0; j < descriptors.cols; ++j) l1 += std::fabs(row[j]);
+    if (l1 <= 0.0) continue;
+    for (int j = 0; j < descriptors.cols; ++j) {
+      row[j] = static_cast<float>(std::sqrt(std::fabs(row[j]) / l1));
+    }
+  }
+}
+
+PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrinsics& intrinsics,
+                          const PointOptions& options) {
+  options.Check();
+  PointResult result;
+  result.descriptors = cv::Mat(0, 128, CV_32F);
+  if (bgr.empty()) return result;
+  JR_CHECK(bgr.type() == CV_8UC3 || bgr.type() == CV_8UC1,
+           "ExtractPoints: image must be CV_8UC3 (BGR) or CV_8UC1, got type ", bgr.type());
+  JR_CHECK(depth.empty() || (depth.type() == CV_32FC1 && depth.size() == bgr.size()),
+           "ExtractPoints: depth must be CV_32FC1 of the image size");
+
+  Timer timer;
+  cv::Mat grey;
+  if (bgr.channels() == 3) {
+    cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  } else {
+    grey = bgr;
+  }
+  double scale = 1.0;
+  if (!options.upsample) {
+    cv::resize(grey, grey, cv::Size(grey.cols / 2, grey.rows / 2), 0, 0, cv::INTER_AREA);
+    scale = 2.0;
+  }
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  if (grey.cols >= 16 && grey.rows >= 16) {
+    cv::Ptr<cv::SIFT> sift =
+        cv::SIFT::create(options.max_features, options.n_octave_layers, options.contrast_threshold,
+                         options.edge_threshold, options.sigma);
+    sift->detectAndCompute(grey, cv::noArray(), keypoints, descriptors);
+  }
+  // OpenCV may return slightly more than max_features when responses tie; keep the order stable.
+  if (static_cast<int>(keypoints.size()) > options.max_features) {
+    keypoints.resize(static_cast<size_t>(options.max_features));
+    descriptors = descriptors.rowRange(0, options.max_features).clone();
+  }
+  if (options.root_sift) ToRootSift(descriptors);
+  result.detect_ms = timer.ElapsedMs();
+
+  timer.Reset();
+  result.points.reserve(keypoints.size());
+  for (const cv::KeyPoint& kp : keypoints) {
+    PointMeasurement p;
+    // A half-resolution pixel i covers full-resolution pixels 2i and 2i+1 (centre 2i + 0.5).
+    p.uv = Eigen::Vector2d(kp.pt.x * scale + (scale - 1.0) * 0.5,
+                           kp.pt.y * scale + (scale - 1.0) * 0.5);
+    p.size = static_cast<float>(kp.size * scale);
+    p.angle = kp.angle;
+    p.response = kp.response;
+    p.octave = kp.octave;
+    const float z = RobustDepth(depth, p.uv.x(), p.uv.y(), options);
+    if (z > 0.f) {
+      p.has_depth = true;
+      p.p_in_camera = intrinsics.Backproject(p.uv.x(), p.uv.y(), z);
+      p.sigma_z = DepthSigma(z);
+    }
+    result.points.push_back(p);
+  }
+  result.descriptors = descriptors.empty() ? cv::Mat(0, 128, CV_32F) : descriptors;
+  result.lift_ms = timer.ElapsedMs();
+  return result;
+}
+
+}  // namespace jr

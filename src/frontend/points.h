@@ -1,0 +1,56 @@
+#pragma once
+// Point measurements (paper, "Methodology": 2D and 3D point features). SIFT keypoints and
+// descriptors from OpenCV; a keypoint becomes a 3D point when a robust depth can be read around
+// its pixel, otherwise it stays a 2D point. 3D points carry the Kinect depth uncertainty
+// sigma_Z(Z) = 1.425e-3 Z^2 m (camera.h DepthSigma).
+#include <opencv2/core/mat.hpp>
+#include <vector>
+
+#include "frontend/depth_util.h"
+#include "frontend/types.h"
+#include "geometry/camera.h"
+
+namespace jr {
+
+struct PointOptions {
+  int max_features = 1000;           // SIFT keypoints kept (strongest first), >= 1
+  int n_octave_layers = 3;           // SIFT scales per octave, >= 1
+  double contrast_threshold = 0.04;  // SIFT DoG contrast threshold (OpenCV units), > 0
+  double edge_threshold = 10.0;      // SIFT edge (principal curvature ratio) threshold, > 0
+  double sigma = 1.6;                // SIFT base blur, px, > 0
+  // OpenCV's SIFT always doubles the image before building its first octave (firstOctave = -1),
+  // which finds many small keypoints and costs most of the time. upsample = false is the fast
+  // preset: detection runs on the image halved, which is the same pyramid without the doubled
+  // octave (firstOctave = 0 in Lowe's terms), and keypoints are mapped back to full resolution.
+  bool upsample = true;
+  bool root_sift = false;  // RootSIFT (Arandjelovic & Zisserman 2012): L1-normalise, square root
+  // Robust depth (3D lifting): window of (2 r + 1)^2 pixels around the keypoint's pixel.
+  int depth_window_radius = 2;  // r, px, 0..10
+  int min_depth_support = 3;    // window pixels that must agree with the chosen depth, >= 1
+  DiscontinuityOptions depth_consistency;  // when two depths in the window "agree"
+
+  void Check() const;
+};
+
+// The robust depth at continuous pixel (u, v) of a CV_32FC1 depth image (metres, 0 = invalid): the
+// median of the window depths that agree with the centre pixel's depth, or, when the centre has
+// no depth, with the nearest (smallest) valid depth of the window. Returns 0 when fewer than
+// min_depth_support pixels agree (the point stays 2D).
+float RobustDepth(const cv::Mat& depth, double u, double v, const PointOptions& options);
+
+struct PointResult {
+  std::vector<PointMeasurement> points;
+  cv::Mat descriptors;     // CV_32F, one 128-float row per point
+  double detect_ms = 0.0;  // SIFT detection + description
+  double lift_ms = 0.0;    // depth look-up and back-projection
+};
+
+// bgr: CV_8UC3 (or CV_8UC1 grey); depth: CV_32FC1 metres, already sanitised (0 = invalid), or
+// empty (all points 2D). Throws jr::Error on bad types or sizes.
+PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrinsics& intrinsics,
+                          const PointOptions& options);
+
+// Converts SIFT descriptors (CV_32F rows) to RootSIFT in place.
+void ToRootSift(cv::Mat& descriptors);
+
+}  // namespace jr

@@ -1,0 +1,183 @@
+#include "frontend/planes.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "core/error.h"
+#include "tests/frontend/synthetic_scene.h"
+
+namespace jr {
+namespace {
+
+struct PlaneCheck {
+  int face = 0;
+  int true_pixels = 0;
+  int detected = -1;  // plane with the largest overlap
+  double angle_deg = 180, offset_m = 1e9, coverage = 0;
+};
+
+// Per detected plane: majority face and purity. Per true planar face: best plane and its errors.
+struct Evaluation {
+  std::vector<double> purity;
+  std::vector<PlaneCheck> faces;
+};
+
+Evaluation Evaluate(const PlaneResult& r, const test::SynthFrame& f, int min_pixels) {
+  Evaluation e;
+  const int n = static_cast<int>(r.planes.size());
+  std::map<int, std::vector<int>> overlap;  // face -> per plane count
+  std::map<int, int> face_pixels;
+  std::vector<std::map<int, int>> plane_faces(static_cast<size_t>(n));
+  for (int v = 0; v < f.face.rows; ++v) {
+    for (int u = 0; u < f.face.cols; ++u) {
+      const int face = f.face.at<int>(v, u);
+      ++face_pixels[face];
+      const int k = r.labels.at<int>(v, u);
+      if (k < 0) continue;
+      ++plane_faces[static_cast<size_t>(k)][face];
+      auto& o = overlap[face];
+      o.resize(static_cast<size_t>(n));
+      ++o[static_cast<size_t>(k)];
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    int best = 0, total = 0;
+    for (const auto& [face, c] : plane_faces[static_cast<size_t>(k)]) {
+      best = std::max(best, c);
+      total += c;
+    }
+    e.purity.push_back(total ? static_cast<double>(best) / total : 0.0);
+  }
+  for (const auto& [face, tp] : f.planes) {
+    if (face_pixels[face] < min_pixels) continue;
+    PlaneCheck c;
+    c.face = face;
+    c.true_pixels = face_pixels[face];
+    auto& o = overlap[face];
+    o.resize(static_cast<size_t>(n));
+    int best = 0;
+    for (int k = 0; k < n; ++k) {
+      if (o[static_cast<size_t>(k)] > best) {
+        best = o[static_cast<size_t>(k)];
+        c.detected = k;
+      }
+    }
+    if (c.detected >= 0) {
+      const PlaneMeasurement& p = r.planes[static_cast<size_t>(c.detected)];
+      c.angle_deg = std::acos(std::min(1.0, p.normal.dot(tp.normal))) * 180.0 / M_PI;
+      c.offset_m = std::fabs(p.d - tp.d);
+      c.coverage = static_cast<double>(best) / c.true_pixels;
+    }
+    e.faces.push_back(c);
+  }
+  return e;
+}
+
+TEST(Planes, RoomWithNoiseMeetsAccuracyAndPurity) {
+  const test::SynthScene scene = test::RoomScene();
+  const test::SynthFrame f = test::RenderSynth(scene, /*noise=*/true, 7);
+  const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, PlaneOptions());
+  ASSERT_GE(r.planes.size(), 4u);  // floor, wall, box front and top at least
+  const int min_pixels = scene.intrinsics.width * scene.intrinsics.height / 100;
+  const Evaluation e = Evaluate(r, f, min_pixels);
+  ASSERT_GE(e.faces.size(), 4u);
+  for (const PlaneCheck& c : e.faces) {
+    SCOPED_TRACE(testing::Message() << "face " << c.face << " pixels " << c.true_pixels);
+    ASSERT_GE(c.detected, 0);
+    EXPECT_LE(c.angle_deg, 2.0);
+    EXPECT_LE(c.offset_m, 0.015);
+    EXPECT_GE(c.coverage, 0.85);
+  }
+  for (size_t k = 0; k < r.planes.size(); ++k) {
+    SCOPED_TRACE(testing::Message() << "plane " << k << " pixels " << r.planes[k].pixel_count);
+    EXPECT_GE(e.purity[k], 0.95);
+    EXPECT_GT(r.planes[k].d, 0.0);
+    EXPECT_NEAR(r.planes[k].normal.norm(), 1.0, 1e-9);
+    EXPECT_NEAR(r.planes[k].normal.dot(r.planes[k].centroid) + r.planes[k].d, 0.0, 1e-6);
+  }
+}
+
+TEST(Planes, FarWallStaysOnePlane) {
+  // The depth-dependent MSE threshold lets a plane at 5.5 m merge despite ~4 cm noise.
+  test::SynthScene scene;
+  scene.planes = {{2, 5.5, 2}};
+  const test::SynthFrame f = test::RenderSynth(scene, true, 3);
+  const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, PlaneOptions());
+  ASSERT_EQ(r.planes.size(), 1u);
+  EXPECT_GE(r.planes[0].pixel_count, 0.95 * 640 * 480);
+  EXPECT_LE(std::acos(std::min(1.0, -r.planes[0].normal.z())) * 180 / M_PI, 2.0);
+  EXPECT_NEAR(r.planes[0].d, 5.5, 0.015);
+}
+
+TEST(Planes, Deterministic) {
+  const test::SynthScene scene = test::RoomScene(true);
+  const test::SynthFrame f = test::RenderSynth(scene, true, 11);
+  const PlaneResult a = ExtractPlanes(f.depth, scene.intrinsics, PlaneOptions());
+  const PlaneResult b = ExtractPlanes(f.depth, scene.intrinsics, PlaneOptions());
+  ASSERT_EQ(a.planes.size(), b.planes.size());
+  EXPECT_EQ(cv::countNonZero(a.labels != b.labels), 0);
+  for (size_t k = 0; k < a.planes.size(); ++k) {
+    EXPECT_EQ(a.planes[k].normal, b.planes[k].normal);
+    EXPECT_EQ(a.planes[k].d, b.planes[k].d);
+  }
+}
+
+TEST(Planes, BlockLevelWithoutRefinement) {
+  const test::SynthScene scene = test::RoomScene();
+  const test::SynthFrame f = test::RenderSynth(scene, true, 7);
+  PlaneOptions o;
+  o.refine = false;
+  const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, o);
+  ASSERT_GE(r.planes.size(), 3u);
+  const Evaluation e = Evaluate(r, f, 640 * 480 / 100);
+  for (double p : e.purity) EXPECT_GE(p, 0.9);
+}
+
+TEST(Planes, DegenerateFrames) {
+  const Intrinsics k;
+  // All invalid.
+  PlaneResult r = ExtractPlanes(cv::Mat(480, 640, CV_32F, cv::Scalar(0)), k, PlaneOptions());
+  EXPECT_TRUE(r.planes.empty());
+  EXPECT_EQ(cv::countNonZero(r.labels >= 0), 0);
+  // NaN and infinity everywhere.
+  r = ExtractPlanes(cv::Mat(480, 640, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN())),
+                    k, PlaneOptions());
+  EXPECT_TRUE(r.planes.empty());
+  r = ExtractPlanes(cv::Mat(480, 640, CV_32F, cv::Scalar(std::numeric_limits<float>::infinity())),
+                    k, PlaneOptions());
+  EXPECT_TRUE(r.planes.empty());
+  // Empty image.
+  r = ExtractPlanes(cv::Mat(), k, PlaneOptions());
+  EXPECT_TRUE(r.planes.empty());
+  // A single plane filling the view, with NaN holes.
+  test::SynthScene scene;
+  scene.planes = {{2, 2.0, 2}};
+  test::SynthFrame f = test::RenderSynth(scene, true, 5);
+  for (int v = 0; v < 480; v += 7) f.depth.at<float>(v, (v * 13) % 640) = std::nanf("");
+  r = ExtractPlanes(f.depth, k, PlaneOptions());
+  ASSERT_EQ(r.planes.size(), 1u);
+  EXPECT_NEAR(r.planes[0].d, 2.0, 0.01);
+  // Wrong type / size are errors, not crashes.
+  EXPECT_THROW(ExtractPlanes(cv::Mat(480, 640, CV_16U, cv::Scalar(0)), k, PlaneOptions()), Error);
+  EXPECT_THROW(ExtractPlanes(cv::Mat(10, 10, CV_32F, cv::Scalar(1)), k, PlaneOptions()), Error);
+}
+
+TEST(Planes, OptionsCheckNamesField) {
+  PlaneOptions o;
+  o.block_size = 1;
+  try {
+    o.Check();
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("planes.block_size"), std::string::npos);
+  }
+  o = PlaneOptions();
+  o.refine_k_sigma = 0;
+  EXPECT_THROW(o.Check(), Error);
+}
+
+}  // namespace
+}  // namespace jr
