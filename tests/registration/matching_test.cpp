@@ -1,0 +1,140 @@
+#include "registration/matching.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/features2d.hpp>
+
+#include "registration/synthetic.h"
+
+namespace jr {
+namespace {
+
+// Queries: noisy copies of the first `copies` train rows, then unrelated descriptors.
+cv::Mat MakeQueries(Rng& rng, const cv::Mat& train, int copies, int unrelated) {
+  cv::Mat q = test::PerturbDescriptors(rng, train.rowRange(0, copies), 6.0);
+  if (unrelated > 0) cv::vconcat(q, test::RandomDescriptors(rng, unrelated), q);
+  return q;
+}
+
+TEST(Matching, ExactEqualsOpenCvBruteForceWithRatio) {
+  Rng rng(1);
+  const cv::Mat train = test::RandomDescriptors(rng, 800);
+  const cv::Mat query = MakeQueries(rng, train, 200, 100);
+  MatcherOptions o;
+  o.method = MatcherOptions::Method::kExact;
+  const auto ours = MatchDescriptors(query, train, o);
+  std::vector<std::vector<cv::DMatch>> knn;
+  cv::BFMatcher(cv::NORM_L2).knnMatch(query, train, knn, 2);
+  std::vector<DescriptorMatch> ref;
+  for (const auto& k : knn)
+    if (k[0].distance < 0.8 * k[1].distance)
+      ref.push_back({k[0].queryIdx, k[0].trainIdx, k[0].distance});
+  ASSERT_GE(ref.size(), 190u);
+  EXPECT_EQ(ours.size(), ref.size());
+  EXPECT_DOUBLE_EQ(MatchRecall(ref, ours), 1.0);
+  for (size_t i = 0; i < ours.size() && i < ref.size(); ++i)
+    EXPECT_NEAR(ours[i].distance, ref[i].distance, 1e-2);
+}
+
+TEST(Matching, ApproximateRecallAgainstExact) {
+  Rng rng(2);
+  const cv::Mat train = test::RandomDescriptors(rng, 7500);
+  const cv::Mat query = MakeQueries(rng, train, 750, 750);
+  MatcherOptions exact;
+  exact.method = MatcherOptions::Method::kExact;
+  MatcherOptions approx;
+  const auto e = MatchDescriptors(query, train, exact);
+  const DescriptorIndex index(train, approx);
+  EXPECT_TRUE(index.approximate());
+  const auto a = index.Match(query);
+  const double recall = MatchRecall(e, a);
+  EXPECT_GE(recall, 0.95);
+  RecordProperty("recall", std::to_string(recall));
+  // Deterministic: a second index with the same seed gives the same matches.
+  const auto a2 = DescriptorIndex(train, approx).Match(query);
+  ASSERT_EQ(a.size(), a2.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].train, a2[i].train);
+}
+
+TEST(Matching, MutualCheckKeepsTheCloserQuery) {
+  Rng rng(3);
+  const cv::Mat train = test::RandomDescriptors(rng, 50);
+  cv::Mat query;
+  cv::vconcat(test::PerturbDescriptors(rng, train.row(0), 2.0),
+              test::PerturbDescriptors(rng, train.row(0), 8.0), query);
+  MatcherOptions o;
+  o.method = MatcherOptions::Method::kExact;
+  EXPECT_EQ(MatchDescriptors(query, train, o).size(), 2u);
+  o.mutual = true;
+  const auto m = MatchDescriptors(query, train, o);
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].query, 0);
+  EXPECT_EQ(m[0].train, 0);
+}
+
+TEST(Matching, BadInputsThrow) {
+  cv::Mat u8(10, 128, CV_8U, cv::Scalar(1));
+  EXPECT_THROW(DescriptorIndex(u8, {}), Error);
+  Rng rng(4);
+  const cv::Mat train = test::RandomDescriptors(rng, 10);
+  const cv::Mat query = test::RandomDescriptors(rng, 3, 4, 64);
+  EXPECT_THROW(DescriptorIndex(train, {}).Match(query), Error);
+  MatcherOptions o;
+  o.ratio = 0;
+  EXPECT_THROW(o.Check(), Error);
+}
+
+TEST(Matching, PlanesUnderPoseHypothesis) {
+  Rng rng(5);
+  const Rigid3 T = test::RandomPose(rng);
+  std::vector<PlaneMeasurement> meas;
+  std::vector<PlaneLandmark> lms;
+  const Eigen::Vector3d normals[3] = {{0, -1, -0.2}, {1, 0, -0.5}, {-0.4, 0.3, -1}};
+  for (int i = 0; i < 3; ++i) {
+    PlaneMeasurement p;
+    p.normal = normals[i].normalized();
+    p.d = 1.0 + i;
+    meas.push_back(p);
+    lms.push_back(test::PlaneToMap(p, T));
+  }
+  std::reverse(lms.begin(), lms.end());
+  const auto pairs = MatchPlanes(meas, lms, T, {});
+  ASSERT_EQ(pairs.size(), 3u);
+  for (const auto& p : pairs) EXPECT_EQ(p.landmark, 2 - p.measurement);
+  const Rigid3 wrong =
+      T * Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())),
+                 Eigen::Vector3d::Zero());
+  EXPECT_TRUE(MatchPlanes(meas, lms, wrong, {}).empty());
+}
+
+TEST(Matching, ByProjectionWithPredictedPose) {
+  Rng rng(6);
+  const Intrinsics K;
+  const Rigid3 T = test::RandomPose(rng);
+  LandmarkSet map;
+  FrameFeatures frame;
+  map.descriptors = test::RandomDescriptors(rng, 300);
+  for (int i = 0; i < 300; ++i) {
+    Eigen::Vector2d uv;
+    double z;
+    PointLandmark l;
+    test::RandomVisiblePoint(rng, K, T, &uv, &z, &l.p_in_map);
+    l.id = 1000 + i;
+    map.points.push_back(l);
+    PointMeasurement m;
+    m.uv = uv;
+    m.has_depth = true;
+    m.p_in_camera = K.Backproject(uv.x(), uv.y(), z);
+    frame.points.push_back(m);
+  }
+  frame.descriptors = test::PerturbDescriptors(rng, map.descriptors, 4.0);
+  const Rigid3 predicted = T * test::RandomPose(rng, 0.5, 0.01);
+  const auto matches = MatchByProjection(frame, map, predicted, K, {});
+  int correct = 0;
+  for (const auto& m : matches) correct += m.query == m.train;
+  EXPECT_GE(correct, 285);
+  EXPECT_EQ(correct, static_cast<int>(matches.size()));
+}
+
+}  // namespace
+}  // namespace jr
