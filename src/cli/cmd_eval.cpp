@@ -11,15 +11,19 @@
 
 namespace jr::cli {
 
-const char* CmdEvalSummary() { return "score a run folder against ground truth (writes RUN/metrics.json)"; }
+const char* CmdEvalSummary() {
+  return "score a run folder against ground truth (writes RUN/metrics.json)";
+}
 
 int CmdEval(int argc, char** argv) {
-  ArgParser p("eval", "RUN --gt SEQ [--out FILE] [--alignment se3|sim3|origin|none]",
-              "Scores the run folder RUN (docs/run-folder.md) against the ground truth of the sequence SEQ:\n"
-              "camera ATE/RPE/coverage, object pose errors, detection latency, mask IoU, point\n"
-              "classification, map contamination and runtime. Writes metrics.json (and per-frame CSV side\n"
-              "files next to it) and prints a table. Exit 0: scored; 1: nothing scorable or contradictory\n"
-              "inputs (e.g. a run made on another sequence); 2: bad usage.");
+  ArgParser p(
+      "eval", "RUN --gt SEQ [--out FILE] [--alignment se3|sim3|origin|none]",
+      "Scores the run folder RUN (docs/run-folder.md) against the ground truth of the sequence "
+      "SEQ:\n"
+      "camera ATE/RPE/coverage, object pose errors, detection latency, mask IoU, point\n"
+      "classification, map contamination and runtime. Writes metrics.json (and per-frame CSV side\n"
+      "files next to it) and prints a table. Exit 0: scored; 1: nothing scorable or contradictory\n"
+      "inputs (e.g. a run made on another sequence); 2: bad usage.");
   p.Positional("RUN", "run folder");
   p.Option("gt", "SEQ", "sequence folder with the ground truth (required)");
   p.Option("out", "FILE", "metrics file (default RUN/metrics.json)");
@@ -59,8 +63,8 @@ int CmdEval(int argc, char** argv) {
   if (!p.Has("quiet")) std::printf("%s", eval::FormatSummaryTable(res.metrics).c_str());
   std::printf("wrote %s\n", out.c_str());
   if (!res.scorable) {
-    std::fprintf(stderr, "jointrecon eval: error: nothing in %s could be scored against %s\n", run_dir.c_str(),
-                 seq.dir().c_str());
+    std::fprintf(stderr, "jointrecon eval: error: nothing in %s could be scored against %s\n",
+                 run_dir.c_str(), seq.dir().c_str());
     return 1;
   }
   return 0;

@@ -2,11 +2,10 @@
 
 #include <cstdio>
 #include <map>
-#include <sstream>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <vector>
 
 #include "core/error.h"
 #include "core/fs.h"
@@ -34,7 +33,8 @@ void MakeTestSequence(const fs::path& dir, const TestSequenceOptions& o) {
   for (int i = 0; i < o.frames; ++i) {
     const int moved = std::max(0, i - o.moves_from_frame + 1);
     cv::Mat bgr(o.height, o.width, CV_8UC3, cv::Scalar(90, 90, 90));
-    cv::Mat depth(o.height, o.width, CV_16UC1, cv::Scalar(static_cast<int>(2.0 * info.depth_scale)));
+    cv::Mat depth(o.height, o.width, CV_16UC1,
+                  cv::Scalar(static_cast<int>(2.0 * info.depth_scale)));
     cv::Mat mask(o.height, o.width, CV_16UC1, cv::Scalar(0));
     const cv::Rect box(20 + 2 * moved, 30, 40, 40);
     bgr(box).setTo(cv::Scalar(30, 160, 220));
@@ -54,7 +54,8 @@ void MakeTestSequence(const fs::path& dir, const TestSequenceOptions& o) {
   w.Finish();
 }
 
-void WriteRunFromGroundTruth(const fs::path& seq_dir, const fs::path& run_dir, const RunFromGtOptions& o) {
+void WriteRunFromGroundTruth(const fs::path& seq_dir, const fs::path& run_dir,
+                             const RunFromGtOptions& o) {
   const Sequence seq = Sequence::Open(seq_dir);
   const GroundTruth gt = LoadGroundTruth(seq);
   const Intrinsics& k = seq.info().intrinsics;
@@ -100,7 +101,8 @@ void WriteRunFromGroundTruth(const fs::path& seq_dir, const fs::path& run_dir, c
     const double t = seq.frame(f).timestamp;
     const std::string ts = FormatTimestamp(t);
     const auto& wfc = gt.world_from_camera[static_cast<size_t>(f)];
-    frames << f << "," << ts << "," << (wfc ? "ok" : "lost") << "," << (wfc ? "" : "no ground truth") << "\n";
+    frames << f << "," << ts << "," << (wfc ? "ok" : "lost") << ","
+           << (wfc ? "" : "no ground truth") << "\n";
     if (!wfc) continue;
     camera.push_back({t, *wfc});
     const bool key = f % o.keyframe_every == 0;
@@ -129,13 +131,15 @@ void WriteRunFromGroundTruth(const fs::path& seq_dir, const fs::path& run_dir, c
         const int id = mask.at<uint16_t>(v, u);
         const int m = map_at(id, f);
         const float z = rgbd.depth.at<float>(v, u);
-        labels << f << "," << ts << "," << (z > 0 ? "point3d" : "point2d") << "," << u << "," << v << "," << z
-               << ",-1," << m << "\n";
+        labels << f << "," << ts << "," << (z > 0 ? "point3d" : "point2d") << "," << u << "," << v
+               << "," << z << ",-1," << m << "\n";
         // A landmark per grid cell and map, created the first time the map sees that cell with
         // the right label, so no landmark is contaminated.
-        if (o.write_landmarks && !seen_landmark[{m, v * k.width + u}]) {
+        const bool right_map = m == (id == 0 ? 0 : map_of_instance[id]);
+        if (o.write_landmarks && right_map && !seen_landmark[{m, v * k.width + u}]) {
           seen_landmark[{m, v * k.width + u}] = true;
-          landmarks << m << "," << next_landmark++ << ",point," << f << "," << u << "," << v << "\n";
+          landmarks << m << "," << next_landmark++ << ",point," << f << "," << u << "," << v
+                    << "\n";
           ++landmark_count[m];
         }
       }
@@ -143,7 +147,8 @@ void WriteRunFromGroundTruth(const fs::path& seq_dir, const fs::path& run_dir, c
     if (o.write_label_images) {
       cv::Mat lab(mask.size(), CV_16UC1);
       for (int v = 0; v < mask.rows; ++v) {
-        for (int u = 0; u < mask.cols; ++u) lab.at<uint16_t>(v, u) = static_cast<uint16_t>(map_at(mask.at<uint16_t>(v, u), f));
+        for (int u = 0; u < mask.cols; ++u)
+          lab.at<uint16_t>(v, u) = static_cast<uint16_t>(map_at(mask.at<uint16_t>(v, u), f));
       }
       char name[32];
       std::snprintf(name, sizeof name, "%06d.png", f);
@@ -155,9 +160,11 @@ void WriteRunFromGroundTruth(const fs::path& seq_dir, const fs::path& run_dir, c
     timings << f << ",10.5,20.25,5," << 10.5 + 20.25 + 5 + (f % 3) << "\n";
   }
   WriteFileAtomic(run_dir / "frames.csv", frames.str());
-  WriteFileAtomic(run_dir / "camera.txt", FormatTumTrajectory(camera, "world_from_camera (from ground truth)"));
+  WriteFileAtomic(run_dir / "camera.txt",
+                  FormatTumTrajectory(camera, "world_from_camera (from ground truth)"));
   for (const auto& [m, kf] : keyframes) {
-    WriteFileAtomic(run_dir / "keyframes" / (std::to_string(m) + ".txt"), FormatTumTrajectory(kf, "map_from_camera"));
+    WriteFileAtomic(run_dir / "keyframes" / (std::to_string(m) + ".txt"),
+                    FormatTumTrajectory(kf, "map_from_camera"));
   }
   for (const auto& [m, traj] : objects) {
     WriteFileAtomic(run_dir / "objects" / (std::to_string(m) + ".txt"),
