@@ -31,14 +31,22 @@ float SquaredL2Scalar(const float* a, const float* b, int n) {
 }
 
 __attribute__((target("avx2,fma"))) float SquaredL2Avx2(const float* a, const float* b, int n) {
+  // Four accumulators hide the FMA latency (one chain would be latency-bound).
   __m256 acc0 = _mm256_setzero_ps(), acc1 = _mm256_setzero_ps();
+  __m256 acc2 = _mm256_setzero_ps(), acc3 = _mm256_setzero_ps();
   int i = 0;
-  for (; i + 16 <= n; i += 16) {
+  for (; i + 32 <= n; i += 32) {
     const __m256 d0 = _mm256_sub_ps(_mm256_loadu_ps(a + i), _mm256_loadu_ps(b + i));
     const __m256 d1 = _mm256_sub_ps(_mm256_loadu_ps(a + i + 8), _mm256_loadu_ps(b + i + 8));
+    const __m256 d2 = _mm256_sub_ps(_mm256_loadu_ps(a + i + 16), _mm256_loadu_ps(b + i + 16));
+    const __m256 d3 = _mm256_sub_ps(_mm256_loadu_ps(a + i + 24), _mm256_loadu_ps(b + i + 24));
     acc0 = _mm256_fmadd_ps(d0, d0, acc0);
     acc1 = _mm256_fmadd_ps(d1, d1, acc1);
+    acc2 = _mm256_fmadd_ps(d2, d2, acc2);
+    acc3 = _mm256_fmadd_ps(d3, d3, acc3);
   }
+  acc0 = _mm256_add_ps(acc0, acc2);
+  acc1 = _mm256_add_ps(acc1, acc3);
   for (; i + 8 <= n; i += 8) {
     const __m256 d0 = _mm256_sub_ps(_mm256_loadu_ps(a + i), _mm256_loadu_ps(b + i));
     acc0 = _mm256_fmadd_ps(d0, d0, acc0);
@@ -186,34 +194,53 @@ std::vector<DescriptorMatch> DescriptorIndex::Match(const cv::Mat& query) const 
   std::vector<int> train_best_q(rows_, -1);
 
   if (!approximate()) {
-    for (int i = 0; i < query.rows; ++i) {
-      const float* qi = &q[i * d];
-      TwoBest tb;
+    // Blocks of queries share each train row while it is in L1: the train set (MBs) is streamed
+    // once per block instead of once per query.
+    constexpr int kBlock = 8;
+    for (int i0 = 0; i0 < query.rows; i0 += kBlock) {
+      const int i1 = std::min(query.rows, i0 + kBlock);
       for (int r = 0; r < rows_; ++r) {
-        const float dist = SquaredL2(qi, &data_[r * d], dim_);
-        tb.Offer(r, dist);
-        if (dist < train_best_d[r]) {
-          train_best_d[r] = dist;
-          train_best_q[r] = i;
+        const float* tr = &data_[r * d];
+        for (int i = i0; i < i1; ++i) {
+          const float dist = SquaredL2(&q[i * d], tr, dim_);
+          best[i].Offer(r, dist);
+          if (dist < train_best_d[r]) {
+            train_best_d[r] = dist;
+            train_best_q[r] = i;
+          }
         }
       }
-      best[i] = tb;
     }
   } else {
     const int lists = static_cast<int>(list_offsets_.size()) - 1;
     const int probes = std::min(options_.ivf_probes, lists);
     std::vector<std::pair<float, int>> cells(lists);
+    std::vector<int> probe(static_cast<size_t>(query.rows) * probes);
     for (int i = 0; i < query.rows; ++i) {
       const float* qi = &q[i * d];
       for (int c = 0; c < lists; ++c) cells[c] = {SquaredL2(qi, &centroids_[c * d], dim_), c};
       std::partial_sort(cells.begin(), cells.begin() + probes, cells.end());
+      for (int p = 0; p < probes; ++p) probe[i * probes + p] = cells[p].second;
+    }
+    // Queries sharing their nearest cell are scanned together so that its list stays in cache;
+    // the order does not change any query's result.
+    std::vector<int> order(query.rows);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return probe[a * probes] < probe[b * probes]; });
+    for (int i : order) {
+      const float* qi = &q[i * d];
       TwoBest tb;
       for (int p = 0; p < probes; ++p) {
-        const int c = cells[p].second;
+        const int c = probe[i * probes + p];
         for (int pos = list_offsets_[c]; pos < list_offsets_[c + 1]; ++pos)
           tb.Offer(original_row_[pos], SquaredL2(qi, &data_[pos * d], dim_));
       }
       best[i] = tb;
+    }
+    // Approximate mutual check = one-to-one: each landmark keeps its closest query.
+    for (int i = 0; i < query.rows; ++i) {
+      const TwoBest& tb = best[i];
       if (tb.best >= 0 && tb.d1 < train_best_d[tb.best]) {
         train_best_d[tb.best] = tb.d1;
         train_best_q[tb.best] = i;

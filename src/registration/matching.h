@@ -30,7 +30,7 @@ struct MatcherOptions {
   // Approximate matcher: an inverted file over a k-means coarse quantiser (Jegou et al.), exact
   // distances inside the probed lists. Deterministic for a given seed.
   int ivf_lists = 0;          // coarse cells; 0 = round(sqrt(n_train)), >= 0
-  int ivf_probes = 8;         // cells scanned per query, >= 1
+  int ivf_probes = 4;         // cells scanned per query, >= 1 (recall vs speed, see bench)
   int kmeans_iterations = 6;  // Lloyd iterations, >= 1
   int kmeans_sample = 4096;   // training rows sampled for k-means, >= 1
   int exact_below = 512;      // train sets smaller than this are searched exactly, >= 0
