@@ -153,6 +153,8 @@ void PlaneOptions::Check() const {
   JR_CHECK(max_merge_angle_deg > 0.0 && max_merge_angle_deg <= 180.0,
            "planes.max_merge_angle_deg must be in (0, 180], got ", max_merge_angle_deg);
   JR_CHECK(min_plane_pixels >= 1, "planes.min_plane_pixels must be >= 1, got ", min_plane_pixels);
+  JR_CHECK(max_rms_k_sigma >= 0.0, "planes.max_rms_k_sigma must be >= 0, got ", max_rms_k_sigma);
+  JR_CHECK(rms_eps_m >= 0.0, "planes.rms_eps_m must be >= 0, got ", rms_eps_m);
   JR_CHECK(refine_k_sigma > 0.0, "planes.refine_k_sigma must be > 0, got ", refine_k_sigma);
 }
 
@@ -437,17 +439,30 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
 
   // Re-fit each plane to its final pixels; drop the small ones; order by size.
   std::vector<Moments> moments(static_cast<size_t>(num_planes));
+  std::vector<double> sigma2_sum(static_cast<size_t>(num_planes), 0.0);
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
       const int k = labels[i];
-      if (k >= 0)
-        moments[static_cast<size_t>(k)].Add(ray_x[u] * zbuf[i], ray_y[v] * zbuf[i], zbuf[i]);
+      if (k < 0) continue;
+      moments[static_cast<size_t>(k)].Add(ray_x[u] * zbuf[i], ray_y[v] * zbuf[i], zbuf[i]);
+      const double sz = DepthSigma(zbuf[i]);
+      sigma2_sum[static_cast<size_t>(k)] += sz * sz;
     }
   }
   std::vector<int> order;
+  std::vector<PlaneFit> final_fits(static_cast<size_t>(num_planes));
   for (int k = 0; k < num_planes; ++k) {
-    if (moments[static_cast<size_t>(k)].n >= options.min_plane_pixels) order.push_back(k);
+    const Moments& m = moments[static_cast<size_t>(k)];
+    if (m.n < options.min_plane_pixels) continue;
+    final_fits[static_cast<size_t>(k)] = Fit(m);
+    if (options.max_rms_k_sigma > 0.0) {
+      const double limit = options.max_rms_k_sigma * options.max_rms_k_sigma *
+                               sigma2_sum[static_cast<size_t>(k)] / m.n +
+                           options.rms_eps_m * options.rms_eps_m;
+      if (final_fits[static_cast<size_t>(k)].mse > limit) continue;
+    }
+    order.push_back(k);
   }
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
     return moments[static_cast<size_t>(a)].n > moments[static_cast<size_t>(b)].n;
@@ -456,7 +471,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   for (size_t r = 0; r < order.size(); ++r) {
     const int k = order[r];
     remap[static_cast<size_t>(k)] = static_cast<int>(r);
-    const PlaneFit f = Fit(moments[static_cast<size_t>(k)]);
+    const PlaneFit& f = final_fits[static_cast<size_t>(k)];
     PlaneMeasurement p;
     p.normal = f.normal;
     p.d = f.d;

@@ -39,6 +39,13 @@ struct PlaneOptions {
   bool refine = true;                  // phase 3 (pixel-level refinement); off: block-level masks
   double refine_k_sigma = 3.0;  // a pixel joins a plane within refine_k_sigma sigma_Z(Z), > 0
 
+  // Final check on each refined plane: its MSE must not exceed max_rms_k_sigma^2 times the mean
+  // sigma_Z^2 of its pixels plus rms_eps_m^2. The merge threshold's eps lets gently curved
+  // surfaces (a ball, a cushion) grow into facets; their misfit is well above the noise, and
+  // they are better left to the depth segments than reported as planes. 0 disables the check.
+  double max_rms_k_sigma = 1.5;  // >= 0
+  double rms_eps_m = 0.0015;     // m, >= 0
+
   void Check() const;
   double MseThreshold(double z_m) const {
     const double s = mse_k_sigma * DepthSigma(z_m) + mse_eps_m;

@@ -1,0 +1,105 @@
+#include "frontend/depth_segments.h"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "core/error.h"
+#include "frontend/planes.h"
+#include "tests/frontend/annotate.h"
+#include "tests/frontend/synthetic_scene.h"
+
+namespace jr {
+namespace {
+
+// A wall with a floating box and a sphere in front of it (no floor, so nothing touches).
+test::SynthScene FloatingScene() {
+  test::SynthScene s;
+  s.planes = {{2, 3.5, 2}};
+  s.boxes = {{Eigen::Vector3d(-0.9, -0.3, 2.0), Eigen::Vector3d(-0.3, 0.3, 2.5), 3}};
+  s.spheres = {{Eigen::Vector3d(0.6, 0.0, 1.8), 0.3, 4}};
+  s.world_from_camera = test::CameraRotation(0.0, 5.0);
+  return s;
+}
+
+TEST(DepthSegments, BoxSphereAndWallAreSeparated) {
+  const test::SynthScene scene = FloatingScene();
+  const test::SynthFrame f = test::RenderSynth(scene, true, 9);
+  const DepthSegmentResult r = ExtractDepthSegments(f.depth, cv::Mat(), DepthSegmentOptions());
+  const int n = static_cast<int>(r.pixel_counts.size());
+  ASSERT_GE(n, 3);
+  const auto ann = test::AnnotateLabels(r.labels, n, f.instance);
+  for (int id : {2, 3, 4}) {
+    SCOPED_TRACE(testing::Message() << "instance " << id);
+    // The instance's biggest segment is pure and covers nearly all of it.
+    int best = -1;
+    for (int k = 0; k < n; ++k) {
+      if (ann[static_cast<size_t>(k)].majority_id == id &&
+          (best < 0 ||
+           ann[static_cast<size_t>(k)].pixels > ann[static_cast<size_t>(best)].pixels)) {
+        best = k;
+      }
+    }
+    ASSERT_GE(best, 0);
+    EXPECT_GE(ann[static_cast<size_t>(best)].purity, 0.99);
+    const int total = cv::countNonZero(f.instance == id);
+    EXPECT_GE(ann[static_cast<size_t>(best)].pixels, 0.9 * total);
+  }
+  // Sorted by size, labels in range.
+  for (int k = 1; k < n; ++k) EXPECT_GE(r.pixel_counts[k - 1], r.pixel_counts[k]);
+  double mx = 0;
+  cv::minMaxLoc(r.labels, nullptr, &mx);
+  EXPECT_EQ(static_cast<int>(mx), n - 1);
+}
+
+TEST(DepthSegments, PlanePixelsAreExcludedAndSmallPiecesDropped) {
+  const test::SynthScene scene = FloatingScene();
+  const test::SynthFrame f = test::RenderSynth(scene, true, 9);
+  const PlaneResult planes = ExtractPlanes(f.depth, scene.intrinsics, PlaneOptions());
+  ASSERT_GE(planes.planes.size(), 2u);  // the wall and the box front at least
+  DepthSegmentOptions o;
+  const DepthSegmentResult r = ExtractDepthSegments(f.depth, planes.labels, o);
+  EXPECT_EQ(cv::countNonZero((r.labels >= 0) & (planes.labels >= 0)), 0);
+  for (int c : r.pixel_counts) EXPECT_GE(c, o.min_pixels);
+  // The sphere is not planar at 1.8 m: most of it is covered by pure depth segments.
+  const auto ann =
+      test::AnnotateLabels(r.labels, static_cast<int>(r.pixel_counts.size()), f.instance);
+  int sphere_px = 0, covered = 0;
+  for (int v = 0; v < f.instance.rows; ++v) {
+    for (int u = 0; u < f.instance.cols; ++u) {
+      if (f.instance.at<int>(v, u) != 4) continue;
+      ++sphere_px;
+      const int k = r.labels.at<int>(v, u);
+      covered += k >= 0 && ann[static_cast<size_t>(k)].majority_id == 4 &&
+                 ann[static_cast<size_t>(k)].purity >= 0.9;
+    }
+  }
+  EXPECT_GE(static_cast<double>(covered) / sphere_px, 0.3);  // the rest: pure plane facets
+  o.min_pixels = 1000000;
+  EXPECT_TRUE(ExtractDepthSegments(f.depth, planes.labels, o).pixel_counts.empty());
+}
+
+TEST(DepthSegments, DegenerateAndBadInput) {
+  DepthSegmentResult r = ExtractDepthSegments(cv::Mat(480, 640, CV_32F, cv::Scalar(0)), cv::Mat(),
+                                              DepthSegmentOptions());
+  EXPECT_TRUE(r.pixel_counts.empty());
+  r = ExtractDepthSegments(
+      cv::Mat(480, 640, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN())), cv::Mat(),
+      DepthSegmentOptions());
+  EXPECT_TRUE(r.pixel_counts.empty());
+  EXPECT_EQ(cv::countNonZero(r.labels >= 0), 0);
+  r = ExtractDepthSegments(cv::Mat(), cv::Mat(), DepthSegmentOptions());
+  EXPECT_TRUE(r.pixel_counts.empty());
+  EXPECT_THROW(ExtractDepthSegments(cv::Mat(4, 4, CV_32F, cv::Scalar(1)),
+                                    cv::Mat(5, 5, CV_32S, cv::Scalar(-1)), DepthSegmentOptions()),
+               Error);
+  DepthSegmentOptions bad;
+  bad.min_pixels = 0;
+  EXPECT_THROW(bad.Check(), Error);
+  bad = DepthSegmentOptions();
+  bad.discontinuity.k_sigma = -1;
+  EXPECT_THROW(bad.Check(), Error);
+}
+
+}  // namespace
+}  // namespace jr

@@ -1,0 +1,134 @@
+#include "frontend/points.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+#include "tests/frontend/synthetic_scene.h"
+
+namespace jr {
+namespace {
+
+bool AwayFromEdges(const cv::Mat& face, int u, int v, int r) {
+  if (u < r || v < r || u >= face.cols - r || v >= face.rows - r) return false;
+  const int f0 = face.at<int>(v, u);
+  for (int y = v - r; y <= v + r; ++y) {
+    for (int x = u - r; x <= u + r; ++x) {
+      if (face.at<int>(y, x) != f0) return false;
+    }
+  }
+  return f0 != 0;
+}
+
+// Fraction of 3D points away from depth edges whose depth is within 3 sigma_Z of the exact
+// surface depth at the keypoint's continuous pixel position.
+void CheckLifting(bool upsample) {
+  const test::SynthScene scene = test::RoomScene(true);
+  const test::SynthFrame f = test::RenderSynth(scene, true, 21);
+  PointOptions o;
+  o.upsample = upsample;
+  const PointResult r = ExtractPoints(f.bgr, SanitizeDepth(f.depth, 0.3, 6.0), scene.intrinsics, o);
+  ASSERT_GT(r.points.size(), 200u);
+  ASSERT_EQ(r.descriptors.rows, static_cast<int>(r.points.size()));
+  ASSERT_EQ(r.descriptors.cols, 128);
+  int checked = 0, good = 0, three_d = 0;
+  for (const PointMeasurement& p : r.points) {
+    EXPECT_TRUE(scene.intrinsics.InImage(p.uv.x(), p.uv.y()));
+    if (!p.has_depth) continue;
+    ++three_d;
+    EXPECT_NEAR(p.sigma_z, DepthSigma(p.p_in_camera.z()), 1e-12);
+    const Eigen::Vector2d reproj = scene.intrinsics.Project(p.p_in_camera);
+    EXPECT_NEAR((reproj - p.uv).norm(), 0.0, 1e-6);
+    const int u = static_cast<int>(std::lround(p.uv.x())),
+              v = static_cast<int>(std::lround(p.uv.y()));
+    if (!AwayFromEdges(f.face, u, v, 4)) continue;
+    const test::Hit h =
+        test::CastRay(scene, scene.world_from_camera * scene.intrinsics.Ray(p.uv.x(), p.uv.y()));
+    ++checked;
+    good += std::fabs(p.p_in_camera.z() - h.t) <= 3.0 * DepthSigma(h.t);
+  }
+  EXPECT_GT(three_d, static_cast<int>(0.8 * r.points.size()));
+  ASSERT_GT(checked, 100);
+  EXPECT_GE(static_cast<double>(good) / checked, 0.99) << good << " of " << checked;
+}
+
+TEST(Points, LiftingWithin3SigmaAwayFromEdges) { CheckLifting(true); }
+TEST(Points, FastPresetLiftsInFullResolutionCoordinates) { CheckLifting(false); }
+
+TEST(Points, FastPresetFindsFewerKeypoints) {
+  const test::SynthFrame f = test::RenderSynth(test::RoomScene(), false, 1);
+  PointOptions o;
+  o.max_features = 100000;
+  const size_t full = ExtractPoints(f.bgr, cv::Mat(), Intrinsics(), o).points.size();
+  o.upsample = false;
+  const size_t fast = ExtractPoints(f.bgr, cv::Mat(), Intrinsics(), o).points.size();
+  EXPECT_GT(fast, 0u);
+  EXPECT_LT(fast, full);
+}
+
+TEST(Points, MaxFeaturesAndRootSift) {
+  const test::SynthFrame f = test::RenderSynth(test::RoomScene(), false, 1);
+  PointOptions o;
+  o.max_features = 50;
+  o.root_sift = true;
+  const PointResult r = ExtractPoints(f.bgr, f.depth, Intrinsics(), o);
+  ASSERT_LE(r.points.size(), 50u);
+  ASSERT_GT(r.points.size(), 10u);
+  for (int i = 0; i < r.descriptors.rows; ++i) {
+    EXPECT_NEAR(cv::norm(r.descriptors.row(i), cv::NORM_L2), 1.0, 1e-4);
+    double mn = 0;
+    cv::minMaxLoc(r.descriptors.row(i), &mn);
+    EXPECT_GE(mn, 0.0);
+  }
+}
+
+TEST(Points, RobustDepthWindow) {
+  PointOptions o;  // 5x5 window, 3 supporting pixels
+  cv::Mat d(20, 20, CV_32F, cv::Scalar(3.0f));
+  EXPECT_FLOAT_EQ(RobustDepth(d, 10, 10, o), 3.0f);
+  // Centre without depth next to a foreground corner: the nearest surface wins.
+  d.at<float>(10, 10) = 0.f;
+  d.at<float>(9, 9) = d.at<float>(9, 10) = d.at<float>(10, 9) = 1.0f;
+  EXPECT_FLOAT_EQ(RobustDepth(d, 10, 10, o), 1.0f);
+  // Too little support for the nearest surface: no depth rather than a guess.
+  d.at<float>(9, 10) = 3.0f;
+  EXPECT_FLOAT_EQ(RobustDepth(d, 10, 10, o), 0.0f);
+  // A valid centre decides the surface even when a nearer one is in the window.
+  d.at<float>(10, 10) = 3.0f;
+  EXPECT_FLOAT_EQ(RobustDepth(d, 10, 10, o), 3.0f);
+  // NaN and all-invalid windows.
+  cv::Mat nan(20, 20, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  EXPECT_FLOAT_EQ(RobustDepth(nan, 10, 10, o), 0.0f);
+  EXPECT_FLOAT_EQ(RobustDepth(cv::Mat(20, 20, CV_32F, cv::Scalar(0)), 10, 10, o), 0.0f);
+  // Outside the image and at the border.
+  EXPECT_FLOAT_EQ(RobustDepth(d, -3, 10, o), 0.0f);
+  EXPECT_FLOAT_EQ(RobustDepth(d, 0, 0, o), 3.0f);
+}
+
+TEST(Points, DegenerateImages) {
+  const Intrinsics k;
+  PointResult r = ExtractPoints(cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0)),
+                                cv::Mat(480, 640, CV_32F, cv::Scalar(2.0f)), k, PointOptions());
+  EXPECT_TRUE(r.points.empty());
+  EXPECT_EQ(r.descriptors.cols, 128);
+  r = ExtractPoints(cv::Mat(), cv::Mat(), k, PointOptions());
+  EXPECT_TRUE(r.points.empty());
+  // No valid depth: every point is 2D.
+  const test::SynthFrame f = test::RenderSynth(test::RoomScene(), false, 1);
+  r = ExtractPoints(f.bgr, cv::Mat(480, 640, CV_32F, cv::Scalar(0)), k, PointOptions());
+  ASSERT_FALSE(r.points.empty());
+  for (const auto& p : r.points) {
+    EXPECT_FALSE(p.has_depth);
+    EXPECT_EQ(p.sigma_z, 0.0);
+  }
+  EXPECT_THROW(ExtractPoints(cv::Mat(480, 640, CV_16UC1), cv::Mat(), k, PointOptions()), Error);
+  EXPECT_THROW(ExtractPoints(f.bgr, cv::Mat(10, 10, CV_32F), k, PointOptions()), Error);
+  PointOptions bad;
+  bad.max_features = 0;
+  EXPECT_THROW(bad.Check(), Error);
+}
+
+}  // namespace
+}  // namespace jr
