@@ -268,9 +268,18 @@ class Evaluator {
       ++frames_with_mask_;
       has_mask_.insert(f);
       std::fill(hist.begin(), hist.end(), 0);
+      // Run-length counting: masks are piecewise constant, so this is a compare per pixel and
+      // an add per run rather than a dependent increment per pixel.
       for (int y = 0; y < mask.rows; ++y) {
         const uint16_t* row = mask.ptr<uint16_t>(y);
-        for (int x = 0; x < mask.cols; ++x) ++hist[row[x]];
+        int start = 0;
+        for (int x = 1; x < mask.cols; ++x) {
+          if (row[x] != row[start]) {
+            hist[row[start]] += x - start;
+            start = x;
+          }
+        }
+        if (mask.cols > 0) hist[row[start]] += mask.cols - start;
       }
       for (const auto& [id, _] : classes_.class_of_instance) {
         visible_px_[static_cast<size_t>(f)][id] = hist[static_cast<size_t>(id)];

@@ -101,10 +101,21 @@ class CsvLines {
   int line_no_ = 0;
 };
 
+// One read into a string of the file's size: labels.csv runs to tens of megabytes, where a
+// stream-buffer copy costs as much as parsing it.
 std::optional<std::string> ReadIfExists(const fs::path& p) {
   std::error_code ec;
   if (!fs::exists(p, ec)) return std::nullopt;
-  return ReadFileToString(p);
+  std::FILE* f = std::fopen(p.c_str(), "rb");
+  JR_CHECK(f != nullptr, p.string(), ": cannot open for reading");
+  std::string out;
+  const auto size = fs::file_size(p, ec);
+  if (!ec) out.resize(static_cast<size_t>(size));
+  const size_t n = out.empty() ? 0 : std::fread(out.data(), 1, out.size(), f);
+  const bool bad = std::ferror(f) != 0 || n != out.size();
+  std::fclose(f);
+  JR_CHECK(!bad, p.string(), ": read error");
+  return out;
 }
 
 // Files named <integer>.<ext> in a folder, by that integer; other names become warnings.
