@@ -46,6 +46,7 @@ void BM_Points(benchmark::State& state) {
   cv::setNumThreads(1);
   PointOptions o;
   o.upsample = state.range(0) != 0;
+  o.max_features = static_cast<int>(state.range(1));
   size_t n = 0, n3 = 0;
   for (auto _ : state) {
     const PointResult r = ExtractPoints(Frame().bgr, Depth(), Intr(), o);
@@ -56,7 +57,14 @@ void BM_Points(benchmark::State& state) {
   state.counters["keypoints"] = static_cast<double>(n);
   state.counters["points_3d"] = static_cast<double>(n3);
 }
-BENCHMARK(BM_Points)->ArgName("upsample")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+// max_features 100000 = uncapped: how many keypoints each preset finds.
+BENCHMARK(BM_Points)
+    ->ArgNames({"upsample", "max_features"})
+    ->Args({1, 1000})
+    ->Args({0, 1000})
+    ->Args({1, 100000})
+    ->Args({0, 100000})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_Planes(benchmark::State& state) {
   double init = 0, merge = 0, refine = 0;

@@ -107,36 +107,37 @@ FrontendResult ExtractFrameFeatures(const cv::Mat& bgr, const cv::Mat& depth_m,
   const cv::Mat depth = SanitizeDepth(depth_m, options.min_depth_m, options.max_depth_m);
   result.timings.sanitize_ms = timer.ElapsedMs();
 
-  PointResult points;
-  std::exception_ptr points_error;
-  auto run_points = [&] {
+  // Planes and depth segments are plain loops; SIFT uses OpenCV's thread pool (TBB), which works
+  // best when entered from the calling thread, so the geometry goes to the extra thread.
+  PlaneResult planes;
+  DepthSegmentResult depth_segments;
+  std::exception_ptr geometry_error;
+  auto run_geometry = [&] {
     try {
-      points = ExtractPoints(bgr, depth, intrinsics, options.points);
+      if (options.extract_planes) planes = ExtractPlanes(depth, intrinsics, options.planes);
+      if (options.extract_depth_segments) {
+        depth_segments = ExtractDepthSegments(depth, planes.labels, options.depth_segments);
+      }
     } catch (...) {
-      points_error = std::current_exception();
+      geometry_error = std::current_exception();
     }
   };
   std::thread worker;
   if (options.num_threads >= 2) {
-    worker = std::thread(run_points);
+    worker = std::thread(run_geometry);
   } else {
-    run_points();
+    run_geometry();
   }
-
-  PlaneResult planes;
-  DepthSegmentResult depth_segments;
-  std::exception_ptr planes_error;
+  PointResult points;
+  std::exception_ptr points_error;
   try {
-    if (options.extract_planes) planes = ExtractPlanes(depth, intrinsics, options.planes);
-    if (options.extract_depth_segments) {
-      depth_segments = ExtractDepthSegments(depth, planes.labels, options.depth_segments);
-    }
+    points = ExtractPoints(bgr, depth, intrinsics, options.points);
   } catch (...) {
-    planes_error = std::current_exception();
+    points_error = std::current_exception();
   }
   if (worker.joinable()) worker.join();
   if (points_error) std::rethrow_exception(points_error);
-  if (planes_error) std::rethrow_exception(planes_error);
+  if (geometry_error) std::rethrow_exception(geometry_error);
 
   f.points = std::move(points.points);
   f.descriptors = points.descriptors;

@@ -5,8 +5,8 @@
 //
 // Threads: OpenCV's thread count (cv::setNumThreads) is process-global, so the front end never
 // changes it; the caller (the CLI, a benchmark) sets it once. FrontendOptions::num_threads only
-// controls the front end's own parallelism: with 2 or more, SIFT runs on one std::thread while
-// planes and depth segments run on the calling thread. Results do not depend on it.
+// controls the front end's own parallelism: with 2 or more, planes and depth segments run on one
+// extra std::thread while SIFT runs on the calling thread. Results do not depend on it.
 #include <opencv2/core/mat.hpp>
 #include <string>
 
