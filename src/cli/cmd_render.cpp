@@ -21,6 +21,7 @@ int CmdRender(int argc, char** argv) {
   p.Option("out", "SEQ", "output sequence folder (must not exist unless --force)");
   p.Option("seed", "S", "noise and texture seed (default: the scene's seed)");
   p.Option("frames", "N", "render only the first N frames");
+  p.Option("step", "K", "render every K-th frame only (quick previews)");
   p.Flag("no-noise", "exact depth and colour: no sensor noise, no dropout");
   p.Flag("force", "replace the output folder if it exists");
   p.Flag("quiet", "no progress output");
@@ -39,13 +40,17 @@ int CmdRender(int argc, char** argv) {
     if (n < 1 || n > 100000) throw UsageError("render: --frames must be in [1, 100000]");
     opt.frames = static_cast<int>(n);
   }
+  opt.step = static_cast<int>(p.GetInt("step", 1));
+  if (opt.step < 1) throw UsageError("render: --step must be >= 1");
   opt.noise = !p.Has("no-noise");
   opt.overwrite = p.Has("force");
   opt.progress = !p.Has("quiet");
   const RenderResult r = RenderSequence(scene, *p.Get("out"), opt);
-  std::printf("rendered %d frames of %s into %s (%.1f s, %.1f ms/frame; GL_RENDERER %s)\n",
-              r.frames, scene.name.c_str(), p.Get("out")->c_str(), r.total_ms / 1000,
-              r.total_ms / r.frames, r.gl_renderer.c_str());
+  std::printf(
+      "rendered %d frames of %s into %s\n  %.1f s, per frame %.1f ms (raster %.1f, sensor %.1f, "
+      "write %.1f); GL_RENDERER %s\n",
+      r.frames, scene.name.c_str(), p.Get("out")->c_str(), r.total_ms / 1000, r.total_ms / r.frames,
+      r.render_ms / r.frames, r.sensor_ms / r.frames, r.write_ms / r.frames, r.gl_renderer.c_str());
   return 0;
 }
 

@@ -3,9 +3,13 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
+#include <memory>
 #include <optional>
 #include <string>
 
+#include "geometry/mesh.h"
+#include "render/renderer.h"
 #include "scene/scene.h"
 
 namespace jr {
@@ -18,6 +22,30 @@ struct RenderOptions {
   bool noise = true;             // false: --no-noise (exact depth, no colour noise, no dropout)
   bool overwrite = false;        // replace an existing output folder
   bool progress = true;          // progress on stderr
+  int step = 1;                  // render every step-th frame (previews, tests); 1 = all
+};
+
+// A scene with its meshes uploaded, rendering any frame on demand (exact images, no sensor model).
+class SceneRenderer {
+ public:
+  SceneRenderer(const Scene& scene, uint64_t seed);
+  ~SceneRenderer();
+  struct Frame {
+    RenderedImages images;
+    Rigid3 world_from_camera;
+    std::map<int, Rigid3> world_from_object;  // by instance id
+  };
+  Frame Render(int frame) const;
+  const std::string& gl_renderer() const;
+  // Ground-truth model meshes (object frame, metres) by model name.
+  const std::map<std::string, Mesh>& models() const { return model_gt_; }
+
+ private:
+  const Scene& scene_;
+  std::unique_ptr<Renderer> renderer_;
+  std::vector<DrawItem> statics_;
+  std::map<std::string, int> model_mesh_;
+  std::map<std::string, Mesh> model_gt_;
 };
 
 struct RenderResult {
