@@ -17,6 +17,18 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
+# Sanitizer builds (docs/reliability.md): JR_SANITIZE=address (ASan + UBSan) or thread (TSan).
+set(JR_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (ASan+UBSan) or 'thread' (TSan)")
+if(JR_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(JR_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT JR_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "JR_SANITIZE must be empty, 'address' or 'thread'")
+endif()
+
 add_compile_options(-Wall -Wextra)
 if(JR_WERROR)
   add_compile_options(-Werror)

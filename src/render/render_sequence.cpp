@@ -82,6 +82,24 @@ RenderResult RenderSequence(const Scene& scene, const fs::path& out_dir, const R
     info.objects.push_back({o.id, o.name, o.model, FirstMovingFrame(o, scene.frames)});
   }
   SequenceWriter writer(staged.path(), info);
+  // The fully resolved options of this command, as every output folder gets them.
+  const Json config = {{"command", "render"},
+                       {"scene_file", scene.file.string()},
+                       {"scene_hash", info.source["scene_hash"]},
+                       {"seed", seed},
+                       {"frames", frames},
+                       {"step", opt.step},
+                       {"noise", opt.noise},
+                       {"renderer", kRendererVersion},
+                       {"sensor",
+                        {{"depth_min_m", scene.sensor.depth_min_m},
+                         {"depth_max_m", scene.sensor.depth_max_m},
+                         {"depth_scale", scene.sensor.depth_scale},
+                         {"depth_noise_scale", scene.sensor.depth_noise_scale},
+                         {"dropout_prob", scene.sensor.dropout_prob},
+                         {"dropout_jump_m", scene.sensor.dropout_jump_m},
+                         {"color_noise", scene.sensor.color_noise}}}};
+  WriteFileAtomic(staged.path() / "config.json", DumpJson(config));
   for (const auto& [name, mesh] : renderer.models()) {
     WritePly(staged.path() / "models" / (name + ".ply"), mesh);
   }
