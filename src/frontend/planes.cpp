@@ -78,6 +78,28 @@ PlaneFit Fit(const Moments& m) {
   return f;
 }
 
+// Plane fit with the expected depth-noise scatter removed from the covariance. Depth noise moves
+// points along their viewing rays, not along the plane normal, and grows with Z^2; on a plane seen
+// at a grazing angle the plain total-least-squares normal tilts towards the rays (degrees on far
+// side walls). Subtracting E[noise covariance] = mean(sigma_Z^2 r r^T) gives a consistent
+// estimate. mse stays the plain mean squared distance to the returned plane.
+PlaneFit FitDebiased(const Moments& m, const Eigen::Matrix3d& noise_scatter_upper) {
+  PlaneFit f;
+  f.centroid = m.Mean();
+  const Eigen::Matrix3d cov = m.Covariance();
+  Eigen::Matrix3d noise = noise_scatter_upper.selfadjointView<Eigen::Upper>();
+  noise /= m.n;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov - noise);
+  f.normal = es.eigenvectors().col(0).normalized();
+  f.mse = std::max(0.0, f.normal.dot(cov * f.normal));
+  f.d = -f.normal.dot(f.centroid);
+  if (f.d < 0.0) {
+    f.normal = -f.normal;
+    f.d = -f.d;
+  }
+  return f;
+}
+
 // The smallest eigenvalue of a symmetric 3x3 matrix (closed form, Smith 1961): the MSE of the
 // plane fit without the eigenvectors, which the merge loop needs for every candidate pair.
 double SmallestEigenvalue(const Eigen::Matrix3d& a) {
@@ -440,6 +462,10 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   // Re-fit each plane to its final pixels; drop the small ones; order by size.
   std::vector<Moments> moments(static_cast<size_t>(num_planes));
   std::vector<double> sigma2_sum(static_cast<size_t>(num_planes), 0.0);
+  // Expected noise scatter per plane: sum of sigma_Z^2 r r^T with r = (rx, ry, 1), the direction
+  // along which each pixel's depth noise moves its point.
+  std::vector<Eigen::Matrix3d> noise_scatter(static_cast<size_t>(num_planes),
+                                             Eigen::Matrix3d::Zero());
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
@@ -448,6 +474,16 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       moments[static_cast<size_t>(k)].Add(ray_x[u] * zbuf[i], ray_y[v] * zbuf[i], zbuf[i]);
       const double sz = DepthSigma(zbuf[i]);
       sigma2_sum[static_cast<size_t>(k)] += sz * sz;
+      if (options.debias_noise) {
+        const double rx = ray_x[u], ry = ray_y[v], s2 = sz * sz;
+        Eigen::Matrix3d& ns = noise_scatter[static_cast<size_t>(k)];
+        ns(0, 0) += s2 * rx * rx;
+        ns(0, 1) += s2 * rx * ry;
+        ns(0, 2) += s2 * rx;
+        ns(1, 1) += s2 * ry * ry;
+        ns(1, 2) += s2 * ry;
+        ns(2, 2) += s2;
+      }
     }
   }
   std::vector<int> order;
@@ -455,7 +491,8 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   for (int k = 0; k < num_planes; ++k) {
     const Moments& m = moments[static_cast<size_t>(k)];
     if (m.n < options.min_plane_pixels) continue;
-    final_fits[static_cast<size_t>(k)] = Fit(m);
+    final_fits[static_cast<size_t>(k)] =
+        options.debias_noise ? FitDebiased(m, noise_scatter[static_cast<size_t>(k)]) : Fit(m);
     if (options.max_rms_k_sigma > 0.0) {
       const double limit = options.max_rms_k_sigma * options.max_rms_k_sigma *
                                sigma2_sum[static_cast<size_t>(k)] / m.n +

@@ -43,6 +43,10 @@ struct PlaneOptions {
   // sigma_Z^2 of its pixels plus rms_eps_m^2. The merge threshold's eps lets gently curved
   // surfaces (a ball, a cushion) grow into facets; their misfit is well above the noise, and
   // they are better left to the depth segments than reported as planes. 0 disables the check.
+  // Final fit: remove the expected Kinect noise scatter mean(sigma_Z^2 r r^T) from each plane's
+  // covariance (a consistent fit under depth noise along the rays; plain total least squares
+  // tilts far planes seen at grazing angles by degrees). Turn off for noise-free depth.
+  bool debias_noise = true;
   double max_rms_k_sigma = 1.5;  // >= 0
   double rms_eps_m = 0.0015;     // m, >= 0
 

@@ -112,6 +112,32 @@ TEST(Planes, FarWallStaysOnePlane) {
   EXPECT_NEAR(r.planes[0].d, 5.5, 0.015);
 }
 
+TEST(Planes, NarrowFarPlanesAreNotTiltedByDepthNoise) {
+  // A thin slab 3.8-4.8 m away, off-axis: its front face is a 0.2 m wide strip whose points the
+  // ~2 cm depth noise moves along oblique rays. Plain total least squares tilts its normal by ~3
+  // deg; the noise-debiased fit removes most of that, and keeps the grazing side face accurate.
+  test::SynthScene scene;
+  scene.planes = {{2, 6.0, 6}};
+  scene.boxes = {{Eigen::Vector3d(-1.2, -0.8, 3.8), Eigen::Vector3d(-1.0, 0.8, 4.8), 5}};
+  const int front = 55, side = 52;
+  std::map<int, double> error_deg[2];
+  for (int debias = 0; debias < 2; ++debias) {
+    PlaneOptions o;
+    o.debias_noise = debias == 1;
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      const test::SynthFrame f = test::RenderSynth(scene, true, seed);
+      const Evaluation e = Evaluate(ExtractPlanes(f.depth, scene.intrinsics, o), f, 2000);
+      for (const PlaneCheck& c : e.faces) {
+        ASSERT_GE(c.detected, 0) << c.face;
+        error_deg[debias][c.face] += c.angle_deg / 3.0;
+      }
+    }
+  }
+  EXPECT_GT(error_deg[0][front], 1.5);  // the bias is real
+  EXPECT_LE(error_deg[1][front], 0.75);
+  EXPECT_LE(error_deg[1][side], 0.5);
+}
+
 TEST(Planes, Deterministic) {
   const test::SynthScene scene = test::RoomScene(true);
   const test::SynthFrame f = test::RenderSynth(scene, true, 11);
