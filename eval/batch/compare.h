@@ -1,0 +1,60 @@
+#pragma once
+// Compares two batch results (docs/batch.md): rows are paired by (sequence, overrides, seed);
+// repeated rows of a pair are reduced to their median; every metric with a tolerance rule is
+// gated: worse by more than abs + rel * |base| is a regression.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "eval/batch/results.h"
+
+namespace jr::batch {
+
+struct ToleranceRule {
+  std::string pattern;   // metric name; "*" matches one dotted component ("objects.*.f1")
+  double abs = 0;        // allowed change in the metric's unit
+  double rel = 0;        // allowed change as a fraction of |base|
+  int better = 0;        // -1: lower is better, +1: higher is better
+  bool runtime = false;  // a timing metric (skipped by --no-runtime)
+};
+
+struct Tolerances {
+  std::vector<ToleranceRule> rules;
+  // Loads results/tolerances.json-style files; strict (unknown keys, bad types are errors).
+  static Tolerances Load(const std::filesystem::path& file);
+  // The rule for a metric: an exact name first, else the matching pattern with most literal
+  // characters; nullptr when none matches (the metric is reported, never gated).
+  const ToleranceRule* Find(const std::string& metric) const;
+};
+
+enum class Verdict { kSame, kBetter, kWorse, kChanged, kOnlyBase, kOnlyNew };
+
+struct CompareEntry {
+  std::string pair;        // ResultRow::PairKey()
+  std::string metric;      // flattened metric name, or "status" / "row"
+  std::string base, next;  // values as text
+  double delta = 0;        // next - base (numbers only)
+  Verdict verdict = Verdict::kSame;
+  bool regression = false;
+  std::string why;  // for regressions: the tolerance that was exceeded
+};
+
+struct CompareOptions {
+  bool runtime = true;  // false: timing rules are not gated (different machines)
+};
+
+struct CompareResult {
+  std::vector<CompareEntry> entries;
+  int pairs = 0, regressions = 0, better = 0, worse = 0, same = 0;
+};
+
+CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vector<ResultRow>& next,
+                             const Tolerances& tolerances, const CompareOptions& options = {});
+
+// results/tolerances.json of the source tree this binary was built from.
+std::filesystem::path DefaultTolerancesPath();
+
+// A text table: every regression and improvement (all entries with all = true), then a summary.
+std::string FormatCompare(const CompareResult& result, bool all);
+
+}  // namespace jr::batch

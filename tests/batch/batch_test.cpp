@@ -1,0 +1,548 @@
+// The batch runner end to end with a fake pipeline (fake_run.h): sweeps, --jobs, crashes,
+// timeouts, resume after SIGKILL, shards + merge, bad manifests, Slurm script, compare.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <set>
+#include <thread>
+
+#include "batch/fake_run.h"
+#include "core/error.h"
+#include "core/fs.h"
+#include "eval/batch/compare.h"
+#include "eval/batch/process.h"
+#include "eval/batch/runner.h"
+#include "io/json.h"
+#include "support/run_from_gt.h"
+#include "support/test_util.h"
+
+namespace jr {
+namespace {
+namespace fs = std::filesystem;
+using batch::ResultRow;
+
+std::string g_self;  // this test binary, re-invoked as the fake pipeline
+
+class Batch : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    jointrecon_ = test::BinDir() / "jointrecon";
+    if (!fs::exists(jointrecon_)) GTEST_SKIP() << "jointrecon not built at " << jointrecon_;
+    test::TestSequenceOptions so;
+    so.frames = 8;
+    so.width = 96;
+    so.height = 72;
+    test::MakeTestSequence(tmp_ / "seqA", so);
+    so.frames = 10;
+    so.step_m = 0.03;
+    test::MakeTestSequence(tmp_ / "seqB", so);
+  }
+  // A 2-sequence x 3-value sweep.
+  fs::path WriteManifest(const std::string& extra = "", const std::string& name = "m.json") {
+    const fs::path p = tmp_ / name;
+    test::WriteFile(p, R"({"sequences": ["seqA", "seqB"],
+                           "grid": {"registration.inlier_ratio": [0.3, 0.4, 0.5]})" +
+                           extra + "}");
+    return p;
+  }
+  batch::BatchOptions Options(const fs::path& manifest, const fs::path& out) const {
+    batch::BatchOptions o;
+    o.manifest = manifest;
+    o.out_dir = out;
+    o.jointrecon = jointrecon_;
+    o.run_command = {g_self, test::kFakeRunFlag};
+    o.renderer_version = "test";
+    o.progress = false;
+    return o;
+  }
+  static std::string Env(const std::string& prefix = "") {
+    return prefix + "JR_BATCH_RUN_COMMAND='" + g_self + " " + test::kFakeRunFlag + "' ";
+  }
+  fs::path jointrecon_;
+  test::TempDir tmp_;
+};
+
+// Accuracy metrics of rows by id (timing columns left out).
+std::map<std::string, Json> AccuracyById(const std::vector<ResultRow>& rows) {
+  std::map<std::string, Json> out;
+  for (const auto& r : rows) {
+    Json m = r.metrics;
+    for (auto it = r.metrics.begin(); it != r.metrics.end(); ++it) {
+      if (it.key().rfind("runtime.", 0) == 0) m.erase(it.key());
+    }
+    out[r.id] = {{"status", r.status}, {"seq", r.sequence}, {"o", r.overrides}, {"m", m}};
+  }
+  return out;
+}
+
+int CountLines(const fs::path& p) {
+  const std::string s = test::ReadFile(p);
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
+
+TEST_F(Batch, SweepOfTwoSequencesByThreeValuesWithTwoJobsGivesSixRows) {
+  auto o = Options(WriteManifest(), tmp_ / "out");
+  o.jobs = 2;
+  const batch::BatchResult r = batch::RunBatch(o);
+  EXPECT_EQ(r.planned, 6);
+  EXPECT_EQ(r.ok, 6);
+  EXPECT_EQ(r.failed, 0);
+  const auto rows = batch::ReadResults(tmp_ / "out");
+  ASSERT_EQ(rows.size(), 6u);
+  std::set<std::string> ids;
+  std::set<double> ratios;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].index, static_cast<int>(i));  // final files are in plan order
+    EXPECT_TRUE(rows[i].Ok()) << rows[i].reason;
+    ids.insert(rows[i].id);
+    ratios.insert(rows[i].overrides["registration.inlier_ratio"].get<double>());
+    EXPECT_LT(rows[i].metrics["camera.ate_rmse_m"].get<double>(), 1e-6);
+    EXPECT_TRUE(fs::exists(tmp_ / "out" / "runs" / rows[i].id / "metrics.json"));
+    // The run got the resolved config with the grid value in it.
+    const Json cfg = LoadJsonFile(tmp_ / "out" / "configs" / (rows[i].id + ".json"));
+    EXPECT_EQ(cfg["registration"]["inlier_ratio"], rows[i].overrides["registration.inlier_ratio"]);
+  }
+  EXPECT_EQ(ids.size(), 6u);
+  EXPECT_EQ(ratios.size(), 3u);
+  EXPECT_EQ(rows[0].sequence, "seqA");
+  EXPECT_EQ(rows[5].sequence, "seqB");
+  EXPECT_EQ(CountLines(tmp_ / "out" / "results.csv"), 7);
+  const std::string csv = test::ReadFile(tmp_ / "out" / "results.csv");
+  EXPECT_NE(csv.find("camera.ate_rmse_m"), std::string::npos);
+  EXPECT_NE(csv.find("registration.inlier_ratio=0.3"), std::string::npos);
+  EXPECT_NE(test::ReadFile(tmp_ / "out" / "job.log").find("ok " + rows[0].id), std::string::npos);
+  EXPECT_FALSE(fs::exists(tmp_ / "out" / "work" / rows[0].id));
+}
+
+TEST_F(Batch, RunIdsAreDeterministicAndDependOnSequenceConfigAndSeed) {
+  const auto m = WriteManifest(R"(, "seeds": [1, 2])");
+  const auto a = batch::PrepareBatchPlan(Options(m, tmp_ / "a"));
+  const auto b = batch::PrepareBatchPlan(Options(m, tmp_ / "b"));
+  ASSERT_EQ(a.runs.size(), 12u);
+  std::set<std::string> ids;
+  for (size_t i = 0; i < a.runs.size(); ++i) {
+    EXPECT_EQ(a.runs[i].id, b.runs[i].id);
+    ids.insert(a.runs[i].id);
+  }
+  EXPECT_EQ(ids.size(), 12u);
+  EXPECT_EQ(a.fingerprint, b.fingerprint);
+  auto o = Options(m, tmp_ / "c");
+  o.sets = {"detection.outlier_ratio=0.6"};
+  const auto c = batch::PrepareBatchPlan(o);
+  EXPECT_NE(c.runs[0].id, a.runs[0].id);
+  EXPECT_NE(c.fingerprint, a.fingerprint);
+  EXPECT_DOUBLE_EQ(c.runs[0].config["detection"]["outlier_ratio"].get<double>(), 0.6);
+}
+
+TEST_F(Batch, CrashingRunBecomesAFailedRowAndTheOthersComplete) {
+  test::WriteFile(tmp_ / "seqB" / test::kAbortMarker, "");
+  auto o = Options(WriteManifest(), tmp_ / "out");
+  o.jobs = 2;
+  const batch::BatchResult r = batch::RunBatch(o);
+  EXPECT_EQ(r.ok, 3);
+  EXPECT_EQ(r.failed, 3);
+  const auto rows = batch::ReadResults(tmp_ / "out");
+  ASSERT_EQ(rows.size(), 6u);
+  for (const auto& row : rows) {
+    if (row.sequence == "seqA") {
+      EXPECT_TRUE(row.Ok()) << row.reason;
+    } else {
+      EXPECT_EQ(row.status, "failed");
+      EXPECT_NE(row.reason.find("SIGABRT"), std::string::npos) << row.reason;
+      EXPECT_NE(row.reason.find("assertion failed"), std::string::npos) << row.reason;
+      EXPECT_TRUE(row.metrics.empty());
+    }
+  }
+  // --resume reruns only the failed ones.
+  fs::remove(tmp_ / "seqB" / test::kAbortMarker);
+  o.resume = true;
+  const batch::BatchResult r2 = batch::RunBatch(o);
+  EXPECT_EQ(r2.skipped, 3);
+  EXPECT_EQ(r2.ok, 6);
+  EXPECT_EQ(batch::ReadResults(tmp_ / "out").size(), 6u);
+}
+
+TEST_F(Batch, TimeoutKillsTheRunAndSaysSo) {
+  auto o = Options(WriteManifest(R"(, "set": ["fake.sleep_ms=20000"])"), tmp_ / "out");
+  o.timeout_s = 0.3;
+  o.jobs = 2;
+  const batch::BatchResult r = batch::RunBatch(o);
+  EXPECT_EQ(r.failed, 6);
+  for (const auto& row : batch::ReadResults(tmp_ / "out")) {
+    EXPECT_NE(row.reason.find("timed out"), std::string::npos) << row.reason;
+  }
+}
+
+TEST_F(Batch, ResumeRefusesAnotherManifestAndAFolderIsNotReusedWithoutResume) {
+  auto o = Options(WriteManifest(), tmp_ / "out");
+  batch::RunBatch(o);
+  try {
+    batch::RunBatch(o);
+    FAIL() << "reused a folder without --resume";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+  }
+  auto other = Options(WriteManifest(R"(, "seeds": [7])", "other.json"), tmp_ / "out");
+  other.resume = true;
+  try {
+    batch::RunBatch(other);
+    FAIL() << "resumed into a folder of another manifest";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("different manifest"), std::string::npos) << e.what();
+  }
+  // A run folder whose metrics no longer match its row is rerun.
+  const auto rows = batch::ReadResults(tmp_ / "out");
+  test::WriteFile(tmp_ / "out" / "runs" / rows[2].id / "metrics.json", "{}");
+  o.resume = true;
+  const batch::BatchResult r = batch::RunBatch(o);
+  EXPECT_EQ(r.skipped, 5);
+  EXPECT_EQ(r.ok, 6);
+}
+
+TEST_F(Batch, KilledWithSigkillMidBatchAndResumedGivesTheSameRowsWithoutDuplicates) {
+  const fs::path manifest = WriteManifest(R"(, "set": ["fake.sleep_ms=400"])");
+  // Reference: uninterrupted.
+  auto ref = Options(manifest, tmp_ / "ref");
+  ref.jobs = 2;
+  ASSERT_EQ(batch::RunBatch(ref).ok, 6);
+
+  const fs::path out = tmp_ / "out";
+  const std::string cmd = jointrecon_.string() + " batch " + manifest.string() + " --out " +
+                          out.string() + " --jobs 2 --quiet";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::setenv("JR_BATCH_RUN_COMMAND", (g_self + " " + test::kFakeRunFlag).c_str(), 1);
+    ::execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), nullptr);
+    ::_exit(127);
+  }
+  // Bounded wait for at least two rows, then SIGKILL while the next runs are in flight.
+  int lines = 0;
+  for (int i = 0; i < 600 && lines < 2; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (fs::exists(out / "results.jsonl")) lines = CountLines(out / "results.jsonl");
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  ASSERT_GE(lines, 2);
+  const auto partial = batch::ReadResults(out);  // whole rows only, never a torn one
+  EXPECT_LT(partial.size(), 6u) << "the batch finished before it was killed";
+
+  std::string log;
+  const int rc = test::RunCommand(Env() + cmd + " --resume", &log);
+  EXPECT_EQ(rc, 0) << log;
+  const auto rows = batch::ReadResults(out);
+  ASSERT_EQ(rows.size(), 6u);
+  std::set<std::string> ids;
+  for (const auto& r : rows) ids.insert(r.id);
+  EXPECT_EQ(ids.size(), 6u);
+  EXPECT_EQ(AccuracyById(rows), AccuracyById(batch::ReadResults(tmp_ / "ref")));
+  EXPECT_EQ(CountLines(out / "results.csv"), 7);
+  EXPECT_TRUE(fs::is_empty(out / "work") || !fs::exists(out / "work"));
+}
+
+TEST_F(Batch, CliExitsNonZeroWhenARunFailed) {
+  test::WriteFile(tmp_ / "seqA" / test::kAbortMarker, "");
+  std::string log;
+  const int rc =
+      test::RunCommand(Env() + jointrecon_.string() + " batch " + WriteManifest().string() +
+                           " --out " + (tmp_ / "out").string(),
+                       &log);
+  EXPECT_EQ(rc, 1) << log;
+  EXPECT_NE(log.find("3 ok, 3 failed"), std::string::npos) << log;
+  EXPECT_NE(log.find("[3/6]"), std::string::npos) << log;  // progress on stderr
+}
+
+TEST_F(Batch, ShardsMergeIntoTheRowsOfAnUnshardedBatch) {
+  const fs::path m = WriteManifest();
+  auto whole = Options(m, tmp_ / "whole");
+  whole.jobs = 2;
+  batch::RunBatch(whole);
+  for (int i = 0; i < 4; ++i) {
+    auto o = Options(m, tmp_ / "sharded");
+    o.shard_index = i;
+    o.shard_count = 4;
+    if (i == 3) {
+      EXPECT_THROW(batch::MergeShards(tmp_ / "sharded"), Error);  // shard 3 has not run yet
+    }
+    EXPECT_EQ(batch::RunBatch(o).planned, i < 2 ? 2 : 1);
+  }
+  const auto merged = batch::MergeShards(tmp_ / "sharded");
+  EXPECT_EQ(merged.size(), 6u);
+  EXPECT_EQ(AccuracyById(batch::ReadResults(tmp_ / "sharded")),
+            AccuracyById(batch::ReadResults(tmp_ / "whole")));
+}
+
+TEST_F(Batch, SlurmEnvironmentSelectsTheShard) {
+  ::setenv("SLURM_ARRAY_TASK_ID", "3", 1);
+  ::setenv("SLURM_ARRAY_TASK_COUNT", "4", 1);
+  ::setenv("SLURM_ARRAY_TASK_MIN", "1", 1);
+  int i = -1, n = -1;
+  EXPECT_TRUE(batch::ShardFromSlurmEnvironment(&i, &n));
+  EXPECT_EQ(i, 2);
+  EXPECT_EQ(n, 4);
+  ::setenv("SLURM_ARRAY_TASK_ID", "9", 1);
+  EXPECT_THROW(batch::ShardFromSlurmEnvironment(&i, &n), Error);
+  ::unsetenv("SLURM_ARRAY_TASK_ID");
+  ::unsetenv("SLURM_ARRAY_TASK_COUNT");
+  ::unsetenv("SLURM_ARRAY_TASK_MIN");
+  EXPECT_FALSE(batch::ShardFromSlurmEnvironment(&i, &n));
+}
+
+TEST_F(Batch, EmitsAnArrayScriptWithOneShardPerTask) {
+  auto o = Options(WriteManifest(), tmp_ / "out");
+  o.sets = {"detection.mode=x y"};
+  batch::SlurmOptions so;
+  so.tasks = 4;
+  EXPECT_EQ(batch::EmitSlurmScript(o, so, tmp_ / "job.sbatch"), 4);
+  const std::string s = test::ReadFile(tmp_ / "job.sbatch");
+  EXPECT_NE(s.find("#SBATCH --array=0-3"), std::string::npos) << s;
+  EXPECT_NE(s.find("--shard \"$task/4\" --resume"), std::string::npos) << s;
+  EXPECT_NE(s.find("--set 'detection.mode=x y'"), std::string::npos) << s;
+  EXPECT_NE(s.find("batch --merge"), std::string::npos) << s;
+  EXPECT_TRUE(fs::exists(tmp_ / "out" / "batch.json"));
+  EXPECT_FALSE(fs::exists(tmp_ / "out" / "runs"));  // nothing ran
+  // Run as a task outside Slurm, it says how to use it.
+  std::string log;
+  EXPECT_NE(test::RunCommand("bash " + (tmp_ / "job.sbatch").string(), &log), 0);
+  EXPECT_NE(log.find("sbatch"), std::string::npos) << log;
+}
+
+// Bad input is rejected before anything runs, with the field named.
+TEST_F(Batch, BadManifestsAreRejectedBeforeAnyRunNamingTheField) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"({"sequences": ["seqA"], "grid": {"registration.inlier_rato": [0.3]}})",
+       "registration.inlier_rato"},
+      {R"({"sequences": ["seqA"], "grid": {"registration.min_matches": [10, 12.5]}})",
+       "grid.registration.min_matches[1]"},
+      {R"({"sequences": ["seqA"], "grid": {"registration.inlier_ratio": [0.3, "high"]}})",
+       "grid.registration.inlier_ratio[1]"},
+      {R"({"sequences": ["seqA", "no_such_seq"]})", "sequences[1]"},
+      {R"({"sequences": ["seqA"], "sequence_list": []})", "sequence_list"},
+      {R"({"sequences": ["seqA"], "seeds": [1, "two"]})", "seeds[1]"},
+      {R"({"sequences": ["seqA"], "grid": {"registration.inlier_ratio": []}})",
+       "grid.registration.inlier_ratio"},
+      {R"({"sequences": ["seqA"], "config": {"detection": {"outlier": 0.2}}})",
+       "detection.outlier"},
+      {R"({"sequences": ["seqA"], "set": ["fake.sleep_ms=soon"]})", "set[0]"},
+      {R"({"sequences": [{"path": "seqA", "frames": 3}]})", "frames"},
+      {R"({"sequences": ["seqA", "seqA"]})", "duplicate"},
+      {"{\"sequences\": [\"seqA\"],\n \"grid\": {\"a\": [1,]}}", ":2: not valid JSON"},
+  };
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const fs::path m = tmp_ / ("bad" + std::to_string(i) + ".json");
+    test::WriteFile(m, cases[i].first);
+    const fs::path out = tmp_ / ("out" + std::to_string(i));
+    try {
+      batch::RunBatch(Options(m, out));
+      ADD_FAILURE() << "accepted: " << cases[i].first;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(cases[i].second), std::string::npos)
+          << "case " << i << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find(m.string()), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(out)) << "case " << i << " started something";
+  }
+  auto o = Options(WriteManifest(), tmp_ / "out");
+  o.sets = {"registration.nope=1"};
+  EXPECT_THROW(batch::RunBatch(o), Error);
+  EXPECT_FALSE(fs::exists(tmp_ / "out"));
+  // A run command that cannot say its defaults stops the batch before it starts.
+  o.sets.clear();
+  o.run_command = {"/bin/false"};
+  EXPECT_THROW(batch::RunBatch(o), Error);
+  EXPECT_FALSE(fs::exists(tmp_ / "out"));
+}
+
+TEST_F(Batch, ScenesAreRenderedOnceIntoTheCache) {
+  const fs::path scene = test::SourceDir() / "scenes" / "static_only.json";
+  if (!fs::exists(scene)) GTEST_SKIP() << "no shipped scene";
+  test::WriteFile(tmp_ / "s.json", R"({"sequences": [{"scene": ")" + scene.string() +
+                                       R"(", "frames": 2, "seed": 3}]})");
+  auto o = Options(tmp_ / "s.json", tmp_ / "out");
+  o.cache_dir = tmp_ / "cache";
+  const auto a = batch::PrepareBatchPlan(o);
+  ASSERT_EQ(a.runs.size(), 1u);
+  EXPECT_TRUE(fs::exists(a.runs[0].sequence_dir / "rgb.txt"));
+  EXPECT_EQ(a.runs[0].sequence_dir.parent_path(), tmp_ / "cache");
+  const auto t0 = fs::last_write_time(a.runs[0].sequence_dir / "rgb.txt");
+  const auto b = batch::PrepareBatchPlan(o);
+  EXPECT_EQ(b.runs[0].sequence_dir, a.runs[0].sequence_dir);
+  EXPECT_EQ(fs::last_write_time(b.runs[0].sequence_dir / "rgb.txt"), t0);  // not rendered again
+  o.renderer_version = "test2";  // a new renderer invalidates the cache
+  EXPECT_NE(batch::PrepareBatchPlan(o).runs[0].sequence_dir, a.runs[0].sequence_dir);
+  EXPECT_EQ(a.runs[0].sequence->name, "static_only@2#3");
+}
+
+TEST(Process, ExitCodesSignalsAndMissingExecutables) {
+  batch::ProcessOptions o;
+  o.argv = {"/bin/sh", "-c", "exit 3"};
+  auto r = batch::RunProcess(o);
+  EXPECT_TRUE(r.started);
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_EQ(r.Describe(), "exit code 3");
+  o.argv = {"sh", "-c", "kill -SEGV $$"};  // searched on PATH
+  r = batch::RunProcess(o);
+  EXPECT_EQ(r.signal, SIGSEGV);
+  EXPECT_NE(r.Describe().find("SIGSEGV"), std::string::npos);
+  o.argv = {"/no/such/program"};
+  r = batch::RunProcess(o);
+  EXPECT_FALSE(r.started);
+  EXPECT_NE(r.Describe().find("/no/such/program"), std::string::npos);
+}
+
+TEST(Process, TimeoutKillsTheWholeProcessGroup) {
+  test::TempDir tmp;
+  batch::ProcessOptions o;
+  // A grandchild that would outlive its parent: it must die with the group.
+  o.argv = {"/bin/sh", "-c",
+            "(sleep 30; echo late > " + (tmp / "late").string() + ") & echo $! > " +
+                (tmp / "pid").string() + "; sleep 30"};
+  o.timeout_s = 0.2;
+  o.kill_grace_s = 0.2;
+  const auto r = batch::RunProcess(o);
+  EXPECT_TRUE(r.timed_out);
+  EXPECT_FALSE(r.Ok());
+  const int grandchild = std::stoi(test::ReadFile(tmp / "pid"));
+  bool gone = false;
+  for (int i = 0; i < 200 && !gone; ++i) {  // bounded: reaping by init may take a moment
+    gone = ::kill(grandchild, 0) != 0;
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(gone);
+}
+
+TEST(Process, TailOfFileKeepsTheLastLines) {
+  test::TempDir tmp;
+  test::WriteFile(tmp / "e.txt", "a\nb\n\nprogress 10%\rprogress 90%\nlast\n");
+  EXPECT_EQ(batch::TailOfFile(tmp / "e.txt", 2), "progress 90% | last");
+  EXPECT_EQ(batch::TailOfFile(tmp / "missing.txt"), "");
+}
+
+// ---- compare ----
+
+ResultRow Row(const std::string& seq, double ratio, double ate, double fps, int repeat = 0) {
+  ResultRow r;
+  r.id = seq + std::to_string(ratio) + "_" + std::to_string(repeat);
+  r.sequence = seq;
+  r.overrides = {{"registration.inlier_ratio", ratio}};
+  r.seed = 1;
+  r.repeat = repeat;
+  r.status = "ok";
+  r.metrics = {{"camera.ate_rmse_m", ate},
+               {"objects.0.f1", 0.97},
+               {"runtime.fps", fps},
+               {"maps.0.keyframes", 12}};
+  return r;
+}
+
+batch::Tolerances TestTolerances() {
+  batch::Tolerances t;
+  t.rules.push_back({"camera.ate_rmse_m", 0.002, 0.1, -1, false});
+  t.rules.push_back({"objects.*.f1", 0.01, 0, +1, false});
+  t.rules.push_back({"runtime.fps", 0, 0.2, +1, true});
+  return t;
+}
+
+TEST(Compare, SelfIsCleanAndAWorsenedMetricIsNamed) {
+  const std::vector<ResultRow> base = {Row("a", 0.3, 0.010, 10), Row("a", 0.4, 0.012, 10),
+                                       Row("b", 0.3, 0.020, 10)};
+  const auto self = batch::CompareResults(base, base, TestTolerances());
+  EXPECT_EQ(self.regressions, 0);
+  EXPECT_EQ(self.pairs, 3);
+  auto worse = base;
+  worse[1].metrics["camera.ate_rmse_m"] = 0.020;   // +8 mm > 2 mm + 10%
+  worse[2].metrics["camera.ate_rmse_m"] = 0.0215;  // +1.5 mm: within tolerance
+  worse[0].metrics["objects.0.f1"] = 0.99;         // better
+  worse[0].metrics["maps.0.keyframes"] = 14;       // no rule: reported, not gated
+  const auto r = batch::CompareResults(base, worse, TestTolerances());
+  EXPECT_EQ(r.regressions, 1);
+  EXPECT_EQ(r.better, 1);
+  const std::string table = batch::FormatCompare(r, false);
+  EXPECT_NE(table.find("REGRESSED camera.ate_rmse_m"), std::string::npos) << table;
+  EXPECT_NE(table.find("inlier_ratio\":0.4"), std::string::npos) << table;
+  EXPECT_NE(table.find("better"), std::string::npos) << table;
+}
+
+TEST(Compare, FailedAndMissingRunsAreRegressionsRuntimeUsesTheMedian) {
+  const std::vector<ResultRow> base = {Row("a", 0.3, 0.01, 10, 0), Row("a", 0.3, 0.01, 10, 1),
+                                       Row("a", 0.3, 0.01, 10, 2), Row("b", 0.3, 0.01, 10)};
+  auto next = base;
+  next[0].metrics["runtime.fps"] = 2;  // one slow repeat: the median (10) stays
+  EXPECT_EQ(batch::CompareResults(base, next, TestTolerances()).regressions, 0);
+  next[1].metrics["runtime.fps"] = 3;  // two of three slow: median 3 < 10 - 20%
+  EXPECT_EQ(batch::CompareResults(base, next, TestTolerances()).regressions, 1);
+  batch::CompareOptions no_rt;
+  no_rt.runtime = false;
+  EXPECT_EQ(batch::CompareResults(base, next, TestTolerances(), no_rt).regressions, 0);
+  next = base;
+  next[3].status = "failed";
+  next[3].reason = "run: killed by signal SIGABRT (6)";
+  auto r = batch::CompareResults(base, next, TestTolerances());
+  EXPECT_EQ(r.regressions, 1);
+  EXPECT_NE(batch::FormatCompare(r, false).find("SIGABRT"), std::string::npos);
+  next.pop_back();
+  r = batch::CompareResults(base, next, TestTolerances());
+  EXPECT_EQ(r.regressions, 1);
+  EXPECT_NE(batch::FormatCompare(r, false).find("missing"), std::string::npos);
+  next = base;
+  next[3].metrics["camera.ate_rmse_m"] = nullptr;  // no longer scored
+  EXPECT_EQ(batch::CompareResults(base, next, TestTolerances()).regressions, 1);
+}
+
+TEST(Compare, TolerancePatternsAndStrictFile) {
+  const auto t = TestTolerances();
+  ASSERT_NE(t.Find("objects.3.f1"), nullptr);
+  EXPECT_EQ(t.Find("objects.3.f1")->pattern, "objects.*.f1");
+  EXPECT_EQ(t.Find("objects.3.x.f1"), nullptr);
+  EXPECT_EQ(t.Find("maps.0.keyframes"), nullptr);
+  test::TempDir tmp;
+  test::WriteFile(tmp / "t.json", R"({"metrics": {"a.b": {"abs": 0.1, "better": "sideways"}}})");
+  EXPECT_THROW(batch::Tolerances::Load(tmp / "t.json"), Error);
+  test::WriteFile(tmp / "t.json", R"({"metrics": {"a.b": {"ab": 0.1, "better": "lower"}}})");
+  EXPECT_THROW(batch::Tolerances::Load(tmp / "t.json"), Error);
+  // The committed defaults load.
+  const auto d = batch::Tolerances::Load(test::SourceDir() / "results" / "tolerances.json");
+  EXPECT_NE(d.Find("camera.ate_rmse_m"), nullptr);
+}
+
+TEST_F(Batch, CompareCliExitsZeroOnSelfAndOneOnAWorsenedCopy) {
+  batch::RunBatch(Options(WriteManifest(), tmp_ / "base"));
+  std::string out;
+  const std::string cmp = jointrecon_.string() + " compare ";
+  EXPECT_EQ(test::RunCommand(cmp + (tmp_ / "base").string() + " " + (tmp_ / "base").string(), &out),
+            0)
+      << out;
+  auto rows = batch::ReadResults(tmp_ / "base");
+  rows[4].metrics["camera.ate_rmse_m"] = 0.25;
+  fs::create_directories(tmp_ / "worse");
+  batch::WriteResultFiles(tmp_ / "worse", rows);
+  EXPECT_EQ(
+      test::RunCommand(
+          cmp + (tmp_ / "base").string() + " " + (tmp_ / "worse" / "results.jsonl").string(), &out),
+      1)
+      << out;
+  EXPECT_NE(out.find("regression: camera.ate_rmse_m of seqB"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace jr
+
+int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == jr::test::kFakeRunFlag) {
+    try {
+      return jr::test::FakeRunMain(argc - 2, argv + 2);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "fake run: error: %s\n", e.what());
+      return 1;
+    }
+  }
+  jr::g_self = jr::batch::SelfExecutable().string();
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
