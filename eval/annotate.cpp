@@ -122,4 +122,37 @@ FrameAnnotation AnnotateFrame(const FrameFeatures& features, const cv::Mat& mask
   return a;
 }
 
+std::vector<RegionAnnotation> AnnotateLabels(const cv::Mat& labels, int count,
+                                             const cv::Mat& mask16) {
+  JR_CHECK(mask16.type() == CV_16UC1, "AnnotateLabels: the ground-truth mask must be CV_16UC1");
+  JR_CHECK(labels.type() == CV_32SC1 && labels.size() == mask16.size(),
+           "AnnotateLabels: labels must be CV_32S of the mask's size");
+  JR_CHECK(count >= 0, "AnnotateLabels: count must be >= 0, got ", count);
+  std::vector<RegionAnnotation> out;
+  for (const auto& h : RegionHistograms(labels, mask16, static_cast<size_t>(count))) {
+    out.push_back(Majority(h));
+  }
+  return out;
+}
+
+double PureCoverage(const cv::Mat& labels, const std::vector<RegionAnnotation>& regions,
+                    const cv::Mat& mask16, int id, double min_purity) {
+  JR_CHECK(mask16.type() == CV_16UC1, "PureCoverage: the ground-truth mask must be CV_16UC1");
+  JR_CHECK(labels.empty() || (labels.type() == CV_32SC1 && labels.size() == mask16.size()),
+           "PureCoverage: labels must be empty or CV_32S of the mask's size");
+  int total = 0, covered = 0;
+  for (int y = 0; y < mask16.rows; ++y) {
+    const uint16_t* m = mask16.ptr<uint16_t>(y);
+    const int32_t* l = labels.empty() ? nullptr : labels.ptr<int32_t>(y);
+    for (int x = 0; x < mask16.cols; ++x) {
+      if (m[x] != id) continue;
+      ++total;
+      if (!l || l[x] < 0 || static_cast<size_t>(l[x]) >= regions.size()) continue;
+      const RegionAnnotation& r = regions[static_cast<size_t>(l[x])];
+      covered += r.gt_id == id && r.purity >= min_purity;
+    }
+  }
+  return total ? static_cast<double>(covered) / total : 0.0;
+}
+
 }  // namespace jr::eval

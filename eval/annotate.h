@@ -44,4 +44,15 @@ struct FrameAnnotation {
 FrameAnnotation AnnotateFrame(const FrameFeatures& features, const cv::Mat& mask16,
                               const AnnotateOptions& options = {});
 
+// Majority mask id and purity of each label 0..count-1 of a CV_32S label image (-1 = none), e.g.
+// depth-segment labels before they become segments. Throws jr::Error on a type or size mismatch.
+std::vector<RegionAnnotation> AnnotateLabels(const cv::Mat& labels, int count,
+                                             const cv::Mat& mask16);
+
+// Fraction of instance `id`'s pixels in the mask that lie in a region whose majority id is `id`
+// and whose purity is >= min_purity (regions: label image + their annotation, as above); 0 when
+// the instance has no pixel. This is the "moving object covered by pure segments" criterion.
+double PureCoverage(const cv::Mat& labels, const std::vector<RegionAnnotation>& regions,
+                    const cv::Mat& mask16, int id, double min_purity);
+
 }  // namespace jr::eval

@@ -14,3 +14,7 @@ foreach(m ${_mods})
   endif()
   jr_add_test_dir(NAME ${m} DEPS ${_dep} jr_io)
 endforeach()
+# The front-end tests annotate with the scoring layer's annotator and score a shipped scene.
+if(TARGET test_frontend AND TARGET jr_eval)
+  target_link_libraries(test_frontend PRIVATE jr_eval jr_scene)
+endif()

@@ -75,5 +75,26 @@ TEST(Annotate, RejectsWrongMaskType) {
   EXPECT_THROW(AnnotateFrame(f, cv::Mat(4, 4, CV_16UC1, cv::Scalar(0))), Error);
 }
 
+TEST(Annotate, LabelsAndPureCoverage) {
+  const cv::Mat m = SquareMask();  // instance 3: 400 px
+  cv::Mat labels(40, 60, CV_32SC1, cv::Scalar(-1));
+  labels(cv::Rect(20, 10, 10, 20)).setTo(cv::Scalar(0));  // left half of the square: pure
+  labels(cv::Rect(30, 10, 10, 20)).setTo(cv::Scalar(1));  // right half + 300 static pixels
+  labels(cv::Rect(40, 10, 15, 20)).setTo(cv::Scalar(1));
+  const std::vector<RegionAnnotation> r = AnnotateLabels(labels, 3, m);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[0].gt_id, 3);
+  EXPECT_DOUBLE_EQ(r[0].purity, 1.0);
+  EXPECT_EQ(r[1].gt_id, 0);  // 300 static vs 200 of the square
+  EXPECT_DOUBLE_EQ(r[1].purity, 0.6);
+  EXPECT_EQ(r[2].pixel_count, 0);
+  EXPECT_DOUBLE_EQ(PureCoverage(labels, r, m, 3, 0.9), 0.5);
+  EXPECT_DOUBLE_EQ(PureCoverage(labels, r, m, 0, 0.5), 300.0 / (60 * 40 - 400));
+  EXPECT_DOUBLE_EQ(PureCoverage(labels, r, m, 7, 0.9), 0.0);  // absent instance
+  EXPECT_DOUBLE_EQ(PureCoverage(cv::Mat(), r, m, 3, 0.9), 0.0);
+  EXPECT_THROW(AnnotateLabels(cv::Mat(3, 3, CV_32SC1), 1, m), Error);
+  EXPECT_THROW(PureCoverage(labels, r, cv::Mat(40, 60, CV_8UC1), 3, 0.9), Error);
+}
+
 }  // namespace
 }  // namespace jr::eval

@@ -5,8 +5,8 @@
 #include <limits>
 
 #include "core/error.h"
+#include "eval/annotate.h"
 #include "frontend/planes.h"
-#include "tests/frontend/annotate.h"
 #include "tests/frontend/synthetic_scene.h"
 
 namespace jr {
@@ -28,22 +28,24 @@ TEST(DepthSegments, BoxSphereAndWallAreSeparated) {
   const DepthSegmentResult r = ExtractDepthSegments(f.depth, cv::Mat(), DepthSegmentOptions());
   const int n = static_cast<int>(r.pixel_counts.size());
   ASSERT_GE(n, 3);
-  const auto ann = test::AnnotateLabels(r.labels, n, f.instance);
+  cv::Mat mask16;
+  f.instance.convertTo(mask16, CV_16U);
+  const auto ann = eval::AnnotateLabels(r.labels, n, mask16);
   for (int id : {2, 3, 4}) {
     SCOPED_TRACE(testing::Message() << "instance " << id);
     // The instance's biggest segment is pure and covers nearly all of it.
     int best = -1;
     for (int k = 0; k < n; ++k) {
-      if (ann[static_cast<size_t>(k)].majority_id == id &&
+      if (ann[static_cast<size_t>(k)].gt_id == id &&
           (best < 0 ||
-           ann[static_cast<size_t>(k)].pixels > ann[static_cast<size_t>(best)].pixels)) {
+           ann[static_cast<size_t>(k)].pixel_count > ann[static_cast<size_t>(best)].pixel_count)) {
         best = k;
       }
     }
     ASSERT_GE(best, 0);
     EXPECT_GE(ann[static_cast<size_t>(best)].purity, 0.99);
     const int total = cv::countNonZero(f.instance == id);
-    EXPECT_GE(ann[static_cast<size_t>(best)].pixels, 0.9 * total);
+    EXPECT_GE(ann[static_cast<size_t>(best)].pixel_count, 0.9 * total);
   }
   // Sorted by size, labels in range.
   for (int k = 1; k < n; ++k) EXPECT_GE(r.pixel_counts[k - 1], r.pixel_counts[k]);
@@ -62,19 +64,10 @@ TEST(DepthSegments, PlanePixelsAreExcludedAndSmallPiecesDropped) {
   EXPECT_EQ(cv::countNonZero((r.labels >= 0) & (planes.labels >= 0)), 0);
   for (int c : r.pixel_counts) EXPECT_GE(c, o.min_pixels);
   // The sphere is not planar at 1.8 m: most of it is covered by pure depth segments.
-  const auto ann =
-      test::AnnotateLabels(r.labels, static_cast<int>(r.pixel_counts.size()), f.instance);
-  int sphere_px = 0, covered = 0;
-  for (int v = 0; v < f.instance.rows; ++v) {
-    for (int u = 0; u < f.instance.cols; ++u) {
-      if (f.instance.at<int>(v, u) != 4) continue;
-      ++sphere_px;
-      const int k = r.labels.at<int>(v, u);
-      covered += k >= 0 && ann[static_cast<size_t>(k)].majority_id == 4 &&
-                 ann[static_cast<size_t>(k)].purity >= 0.9;
-    }
-  }
-  EXPECT_GE(static_cast<double>(covered) / sphere_px, 0.3);  // the rest: pure plane facets
+  cv::Mat mask16;
+  f.instance.convertTo(mask16, CV_16U);
+  const auto ann = eval::AnnotateLabels(r.labels, static_cast<int>(r.pixel_counts.size()), mask16);
+  EXPECT_GE(eval::PureCoverage(r.labels, ann, mask16, 4, 0.9), 0.3);  // the rest: pure plane facets
   o.min_pixels = 1000000;
   EXPECT_TRUE(ExtractDepthSegments(f.depth, planes.labels, o).pixel_counts.empty());
 }

@@ -6,8 +6,8 @@
 #include <set>
 
 #include "core/error.h"
+#include "eval/annotate.h"
 #include "frontend/procedural.h"
-#include "tests/frontend/annotate.h"
 #include "tests/frontend/synthetic_scene.h"
 
 namespace jr {
@@ -86,9 +86,11 @@ TEST(Frontend, RoomSegmentsPlanesAndPoints) {
   EXPECT_GE(with_vlad, 3);
   // Ground-truth annotation: the box (3) and the sphere (4), the would-be moving objects, are
   // covered >= 80% by segments of purity >= 0.9; every plane is >= 0.95 pure.
-  const test::FeatureAnnotation a = test::Annotate(f, frame.instance);
-  EXPECT_GE(test::PureCoverage(f, a, frame.instance, 3, 0.9), 0.8);
-  EXPECT_GE(test::PureCoverage(f, a, frame.instance, 4, 0.9), 0.8);
+  cv::Mat mask16;
+  frame.instance.convertTo(mask16, CV_16U);
+  const eval::FrameAnnotation a = eval::AnnotateFrame(f, mask16);
+  EXPECT_GE(eval::PureCoverage(f.segment_labels, a.segments, mask16, 3, 0.9), 0.8);
+  EXPECT_GE(eval::PureCoverage(f.segment_labels, a.segments, mask16, 4, 0.9), 0.8);
   for (const auto& p : a.planes) EXPECT_GE(p.purity, 0.95);
   EXPECT_GT(r.timings.total_ms, 0.0);
   EXPECT_GT(r.timings.planes_ms, 0.0);
