@@ -6,7 +6,7 @@ target_link_libraries(jr_test_support PUBLIC jr_io GTest::gtest)
 target_compile_definitions(jr_test_support PUBLIC JR_SOURCE_DIR="${CMAKE_SOURCE_DIR}" JR_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 
 # One test binary per module folder, linked against that module (and what it needs).
-set(_mods core geometry io scene render frontend registration mapping pipeline eval cli batch)
+set(_mods core geometry io scene render frontend registration mapping pipeline eval cli batch report)
 foreach(m ${_mods})
   set(_dep "")
   if(TARGET jr_${m})
