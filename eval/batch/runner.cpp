@@ -53,9 +53,11 @@ fs::path UniqueTempPath(const fs::path& dir, const std::string& stem) {
   return dir / (stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
 }
 
-Json QueryDefaults(const BatchOptions& o) {
+// `run SEQ --print-config` prints the resolved default config without opening SEQ; the first
+// sequence of the manifest fills the required positional.
+Json QueryDefaults(const BatchOptions& o, const Manifest& m) {
   std::vector<std::string> argv = RunCommandOf(o);
-  argv.push_back("--print-config");
+  argv.insert(argv.end(), {m.sequences.at(0).path.string(), "--print-config"});
   const fs::path tmp = UniqueTempPath(fs::temp_directory_path(), "jr-batch-defaults");
   ProcessOptions po;
   po.argv = argv;
@@ -297,7 +299,7 @@ BatchPlan PrepareBatchPlan(const BatchOptions& o) {
   BatchPlan plan;
   plan.manifest = LoadManifest(o.manifest);
   const Manifest& m = plan.manifest;
-  plan.defaults = QueryDefaults(o);
+  plan.defaults = QueryDefaults(o, m);
   // Every config first: unknown keys and wrong types fail before anything is rendered or run.
   const std::vector<Json> points = ExpandGrid(m);
   std::vector<Json> configs;

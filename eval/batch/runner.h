@@ -24,7 +24,7 @@ struct BatchOptions {
   std::filesystem::path cache_dir;   // rendered scenes; empty: the manifest's, else DIR/cache
   std::filesystem::path jointrecon;  // the binary for render, eval and (by default) run
   // Replaces "<jointrecon> run"; it gets "SEQ --out RUN --config C [--seed S]" and must answer
-  // "--print-config" with the default config JSON on stdout. Empty: {jointrecon, "run"}.
+  // "SEQ --print-config" with the default config JSON on stdout (without reading SEQ). Empty: {jointrecon, "run"}.
   std::vector<std::string> run_command;
   std::string renderer_version;  // part of the scene cache key
   bool progress = true;          // one line per finished run on stderr

@@ -20,7 +20,7 @@ std::string FakeDefaultConfig() {
 }
 
 int FakeRunMain(int argc, char** argv) {
-  if (argc == 1 && std::string(argv[0]) == "--print-config") {
+  if (argc == 2 && std::string(argv[1]) == "--print-config") {
     std::printf("%s\n", Json::parse(FakeDefaultConfig()).dump(2).c_str());
     return 0;
   }

@@ -14,7 +14,7 @@ inline constexpr const char* kAbortMarker = "ABORT_PIPELINE";
 // The default config the fake prints for --print-config.
 std::string FakeDefaultConfig();
 
-// argv after "--fake-run": "--print-config" or "SEQ --out RUN --config C [--seed S]".
+// argv after "--fake-run": "SEQ --print-config" or "SEQ --out RUN --config C [--seed S]".
 int FakeRunMain(int argc, char** argv);
 
 }  // namespace jr::test
