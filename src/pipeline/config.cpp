@@ -1,0 +1,294 @@
+#include "pipeline/config.h"
+
+#include "core/error.h"
+
+namespace jr {
+namespace {
+
+// One description per options struct, used in both directions: a Writer puts every field into
+// a JSON object, a Reader takes every field out of one (JsonFields names the field at fault).
+struct Writer {
+  Json& j;
+  void operator()(const char* k, int& v) { j[k] = v; }
+  void operator()(const char* k, double& v) { j[k] = v; }
+  void operator()(const char* k, bool& v) { j[k] = v; }
+  void operator()(const char* k, uint64_t& v) { j[k] = v; }
+  void operator()(const char* k, std::string& v) { j[k] = v; }
+  void operator()(const char* k, MatcherOptions::Method& v) {
+    j[k] = v == MatcherOptions::Method::kExact ? "exact" : "approximate";
+  }
+  template <class S>
+  void operator()(const char* k, S& s) {
+    Json sub = Json::object();
+    Writer w{sub};
+    Describe(s, w);
+    j[k] = sub;
+  }
+};
+
+struct Reader {
+  JsonFields& f;
+  void operator()(const char* k, int& v) { v = static_cast<int>(f.Int(k)); }
+  void operator()(const char* k, double& v) { v = f.Number(k); }
+  void operator()(const char* k, bool& v) {
+    JR_CHECK(f.Has(k), f.Where(k) + ": missing");
+    v = f.Bool(k, v);
+  }
+  void operator()(const char* k, uint64_t& v) {
+    const long long x = f.Int(k);
+    JR_CHECK(x >= 0, f.Where(k) + " must be >= 0");
+    v = static_cast<uint64_t>(x);
+  }
+  void operator()(const char* k, std::string& v) { v = f.String(k); }
+  void operator()(const char* k, MatcherOptions::Method& v) {
+    const std::string s = f.String(k);
+    JR_CHECK(s == "exact" || s == "approximate",
+             f.Where(k) + " must be \"exact\" or \"approximate\", got \"" + s + "\"");
+    v = s == "exact" ? MatcherOptions::Method::kExact : MatcherOptions::Method::kApproximate;
+  }
+  template <class S>
+  void operator()(const char* k, S& s) {
+    JsonFields sub = f.Object(k);
+    Reader r{sub};
+    Describe(s, r);
+    sub.Finish();
+  }
+};
+
+template <class V>
+void Describe(DiscontinuityOptions& o, V& v) {
+  v("k_sigma", o.k_sigma);
+  v("relative", o.relative);
+}
+template <class V>
+void Describe(PointOptions& o, V& v) {
+  v("max_features", o.max_features);
+  v("n_octave_layers", o.n_octave_layers);
+  v("contrast_threshold", o.contrast_threshold);
+  v("edge_threshold", o.edge_threshold);
+  v("sigma", o.sigma);
+  v("upsample", o.upsample);
+  v("root_sift", o.root_sift);
+  v("depth_window_radius", o.depth_window_radius);
+  v("min_depth_support", o.min_depth_support);
+  v("depth_consistency", o.depth_consistency);
+}
+template <class V>
+void Describe(PlaneOptions& o, V& v) {
+  v("block_size", o.block_size);
+  v("max_missing_per_block", o.max_missing_per_block);
+  v("discontinuity", o.discontinuity);
+  v("mse_k_sigma", o.mse_k_sigma);
+  v("mse_eps_m", o.mse_eps_m);
+  v("max_merge_angle_deg", o.max_merge_angle_deg);
+  v("min_plane_pixels", o.min_plane_pixels);
+  v("refine", o.refine);
+  v("refine_k_sigma", o.refine_k_sigma);
+  v("max_rms_k_sigma", o.max_rms_k_sigma);
+  v("rms_eps_m", o.rms_eps_m);
+}
+template <class V>
+void Describe(DepthSegmentOptions& o, V& v) {
+  v("discontinuity", o.discontinuity);
+  v("min_pixels", o.min_pixels);
+}
+template <class V>
+void Describe(VladOptions& o, V& v) {
+  v("power_normalise", o.power_normalise);
+  v("intra_normalise", o.intra_normalise);
+}
+template <class V>
+void Describe(FrontendOptions& o, V& v) {
+  v("min_depth_m", o.min_depth_m);
+  v("max_depth_m", o.max_depth_m);
+  v("points", o.points);
+  v("extract_planes", o.extract_planes);
+  v("planes", o.planes);
+  v("extract_depth_segments", o.extract_depth_segments);
+  v("depth_segments", o.depth_segments);
+  v("vlad", o.vlad);
+  v("num_threads", o.num_threads);
+}
+template <class V>
+void Describe(MatcherOptions& o, V& v) {
+  v("method", o.method);
+  v("ratio", o.ratio);
+  v("mutual", o.mutual);
+  v("max_distance", o.max_distance);
+  v("ivf_lists", o.ivf_lists);
+  v("ivf_probes", o.ivf_probes);
+  v("kmeans_iterations", o.kmeans_iterations);
+  v("kmeans_sample", o.kmeans_sample);
+  v("exact_below", o.exact_below);
+  v("seed", o.seed);
+}
+template <class V>
+void Describe(PlaneMatchOptions& o, V& v) {
+  v("max_angle_deg", o.max_angle_deg);
+  v("max_offset_m", o.max_offset_m);
+}
+template <class V>
+void Describe(ProjectionMatchOptions& o, V& v) {
+  v("radius_px", o.radius_px);
+  v("ratio", o.ratio);
+  v("max_distance", o.max_distance);
+  v("min_depth_m", o.min_depth_m);
+}
+template <class V>
+void Describe(DegeneracyOptions& o, V& v) {
+  v("min_triangle_ratio", o.min_triangle_ratio);
+  v("min_point_separation_m", o.min_point_separation_m);
+  v("min_plane_angle_deg", o.min_plane_angle_deg);
+}
+template <class V>
+void Describe(RefineOptions& o, V& v) {
+  v("max_iterations", o.max_iterations);
+  v("min_point_sigma_m", o.min_point_sigma_m);
+  v("pixel_sigma", o.pixel_sigma);
+  v("normal_sigma", o.normal_sigma);
+  v("offset_sigma_m", o.offset_sigma_m);
+  v("huber", o.huber);
+  v("min_depth_m", o.min_depth_m);
+}
+template <class V>
+void Describe(RansacOptions& o, V& v) {
+  v("min_sigma_m", o.min_sigma_m);
+  v("sigma_z_multiplier", o.sigma_z_multiplier);
+  v("plane_max_angle_deg", o.plane_max_angle_deg);
+  v("plane_max_offset_m", o.plane_max_offset_m);
+  v("min_matches", o.min_matches);
+  v("min_inlier_ratio", o.min_inlier_ratio);
+  v("min_inliers", o.min_inliers);
+  v("confidence", o.confidence);
+  v("min_iterations", o.min_iterations);
+  v("max_iterations", o.max_iterations);
+  v("use_p3p", o.use_p3p);
+  v("check_sample_consistency", o.check_sample_consistency);
+  v("refine_rounds", o.refine_rounds);
+  v("degeneracy", o.degeneracy);
+  v("refine", o.refine);
+}
+template <class V>
+void Describe(FrameRegistrationOptions& o, V& v) {
+  v("matcher", o.matcher);
+  v("guided_when_predicted", o.guided_when_predicted);
+  v("projection", o.projection);
+  v("predicted_planes", o.predicted_planes);
+  v("max_unguided_plane_pairs", o.max_unguided_plane_pairs);
+  v("ransac", o.ransac);
+}
+template <class V>
+void Describe(SegmentRegistrationOptions& o, V& v) {
+  v("top_k", o.top_k);
+  v("min_vlad_similarity", o.min_vlad_similarity);
+  v("min_segment_points", o.min_segment_points);
+  v("segment_matcher", o.segment_matcher);
+  v("segment_ransac", o.segment_ransac);
+  v("max_refinements", o.max_refinements);
+  v("projection", o.projection);
+  v("predicted_planes", o.predicted_planes);
+  v("final_ransac", o.final_ransac);
+  v("agreement_ratio", o.agreement_ratio);
+}
+template <class V>
+void Describe(RegistrationConfig& o, V& v) {
+  v("frame", o.frame);
+  v("object_frame", o.object_frame);
+  v("segment", o.segment);
+  v("fuse_max_translation_m", o.fuse_max_translation_m);
+  v("fuse_max_rotation_deg", o.fuse_max_rotation_deg);
+}
+template <class V>
+void Describe(KeyframePolicyOptions& o, V& v) {
+  v("min_translation_m", o.min_translation_m);
+  v("min_rotation_deg", o.min_rotation_deg);
+}
+template <class V>
+void Describe(MappingOptions& o, V& v) {
+  v("keyframes", o.keyframes);
+  v("local_keyframes", o.local_keyframes);
+}
+template <class V>
+void Describe(DetectionOptions& o, V& v) {
+  v("enabled", o.enabled);
+  v("min_outlier_ratio", o.min_outlier_ratio);
+  v("min_matched", o.min_matched);
+  v("min_outliers", o.min_outliers);
+  v("evidence_frames", o.evidence_frames);
+  v("split_by_motion", o.split_by_motion);
+  v("motion_consistency_m", o.motion_consistency_m);
+  v("min_group_points", o.min_group_points);
+  v("grow_to_adjacent", o.grow_to_adjacent);
+  v("min_adjacent_pixels", o.min_adjacent_pixels);
+  v("max_adjacent_static_inliers", o.max_adjacent_static_inliers);
+  v("move_static_landmarks", o.move_static_landmarks);
+  v("segment_removal_fraction", o.segment_removal_fraction);
+  v("max_object_maps", o.max_object_maps);
+}
+template <class V>
+void Describe(InitOptions& o, V& v) {
+  v("object_mask", o.object_mask);
+  v("min_overlap", o.min_overlap);
+}
+template <class V>
+void Describe(BundleAdjustmentOptions& o, V& v) {
+  v("mode", o.mode);
+  v("every_keyframes", o.every_keyframes);
+  v("max_iterations", o.max_iterations);
+  v("window_keyframes", o.window_keyframes);
+  v("huber", o.huber);
+  v("min_point_sigma_m", o.min_point_sigma_m);
+  v("pixel_sigma", o.pixel_sigma);
+  v("normal_sigma", o.normal_sigma);
+  v("offset_sigma_m", o.offset_sigma_m);
+  v("use_2d_points", o.use_2d_points);
+  v("use_planes", o.use_planes);
+  v("min_keyframes", o.min_keyframes);
+}
+template <class V>
+void Describe(PipelineOptions& o, V& v) {
+  v("frontend", o.frontend);
+  v("vocabulary", o.vocabulary);
+  v("registration", o.registration);
+  v("mapping", o.mapping);
+  v("detection", o.detection);
+  v("init", o.init);
+  v("ba", o.ba);
+  v("min_object_inliers", o.min_object_inliers);
+}
+
+}  // namespace
+
+Json PipelineOptionsToJson(const PipelineOptions& options) {
+  PipelineOptions copy = options;
+  Json j = Json::object();
+  Writer w{j};
+  Describe(copy, w);
+  return j;
+}
+
+PipelineOptions PipelineOptionsFromJson(const Json& j, const std::string& source) {
+  JR_CHECK(j.is_object(), source + ": the config must be a JSON object");
+  PipelineOptions o;
+  JsonFields f(j, source);
+  Reader r{f};
+  Describe(o, r);
+  f.Finish();
+  return o;
+}
+
+ResolvedConfig ResolvePipelineConfig(const std::string& config_file,
+                                     const std::vector<std::string>& set_overrides) {
+  Json j = PipelineOptionsToJson(PipelineOptions{});
+  if (!config_file.empty()) MergeStrict(j, LoadJsonFile(config_file), config_file);
+  for (const std::string& s : set_overrides) ApplySetOverride(j, s);
+  ResolvedConfig rc;
+  rc.options = PipelineOptionsFromJson(j, config_file.empty() ? "config" : config_file);
+  rc.options.Check();
+  rc.json = j;
+  return rc;
+}
+
+Json FastPresetOverrides() { return Json{{"frontend", {{"points", {{"upsample", false}}}}}}; }
+
+}  // namespace jr

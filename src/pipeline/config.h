@@ -1,0 +1,32 @@
+#pragma once
+// The JSON config of `jointrecon run` <-> PipelineOptions, one key per options field:
+//   {"frontend": {...}, "vocabulary": "...", "registration": {"frame": {...}, "segment": {...}},
+//    "mapping": {...}, "detection": {...}, "init": {...}, "ba": {...}, "min_object_inliers": 12}
+// The defaults JSON is generated from the in-class defaults, so every option is listed; user
+// files and --set overrides merge strictly into it (unknown keys and wrong types are errors).
+#include <string>
+#include <vector>
+
+#include "io/json.h"
+#include "pipeline/options.h"
+
+namespace jr {
+
+Json PipelineOptionsToJson(const PipelineOptions& options);
+// Reads a complete config (as produced by PipelineOptionsToJson, possibly merged). Throws
+// jr::Error naming "<source>.<field>" for missing fields or wrong types.
+PipelineOptions PipelineOptionsFromJson(const Json& j, const std::string& source);
+
+// Defaults, then the config file (if not empty), then each "a.b=value" override, then Check().
+// Returns the resolved options and the fully resolved JSON.
+struct ResolvedConfig {
+  PipelineOptions options;
+  Json json;
+};
+ResolvedConfig ResolvePipelineConfig(const std::string& config_file,
+                                     const std::vector<std::string>& set_overrides);
+
+// The documented fast preset (docs/pipeline.md): SIFT without its upsampled octave.
+Json FastPresetOverrides();
+
+}  // namespace jr

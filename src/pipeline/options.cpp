@@ -1,0 +1,44 @@
+#include "pipeline/options.h"
+
+#include "core/error.h"
+
+namespace jr {
+
+void RegistrationConfig::Check() const {
+  frame.Check();
+  object_frame.Check();
+  segment.Check();
+  JR_CHECK(fuse_max_translation_m > 0, "registration.fuse_max_translation_m must be > 0");
+  JR_CHECK(fuse_max_rotation_deg > 0, "registration.fuse_max_rotation_deg must be > 0");
+}
+
+void DetectionOptions::Check() const {
+  JR_CHECK(min_outlier_ratio > 0 && min_outlier_ratio <= 1,
+           "detection.min_outlier_ratio must be in (0, 1]");
+  JR_CHECK(min_matched >= 1, "detection.min_matched must be >= 1");
+  JR_CHECK(min_outliers >= 1, "detection.min_outliers must be >= 1");
+  JR_CHECK(evidence_frames >= 1, "detection.evidence_frames must be >= 1");
+  JR_CHECK(motion_consistency_m > 0, "detection.motion_consistency_m must be > 0");
+  JR_CHECK(min_adjacent_pixels >= 1, "detection.min_adjacent_pixels must be >= 1");
+  JR_CHECK(max_adjacent_static_inliers >= 0, "detection.max_adjacent_static_inliers must be >= 0");
+  JR_CHECK(min_group_points >= 3, "detection.min_group_points must be >= 3");
+  JR_CHECK(segment_removal_fraction > 0 && segment_removal_fraction <= 1,
+           "detection.segment_removal_fraction must be in (0, 1]");
+  JR_CHECK(max_object_maps >= 0, "detection.max_object_maps must be >= 0");
+}
+
+void InitOptions::Check() const {
+  JR_CHECK(min_overlap > 0 && min_overlap <= 1, "init.min_overlap must be in (0, 1]");
+}
+
+void PipelineOptions::Check() const {
+  frontend.Check();
+  registration.Check();
+  mapping.Check();
+  detection.Check();
+  init.Check();
+  ba.Check();
+  JR_CHECK(min_object_inliers >= 3, "min_object_inliers must be >= 3");
+}
+
+}  // namespace jr

@@ -1,0 +1,102 @@
+#pragma once
+// Options of the joint reconstruction pipeline (docs/pipeline.md). The JSON config of
+// `jointrecon run` maps one-to-one onto these structs (pipeline/config.h).
+#include <cstdint>
+#include <string>
+
+#include "frontend/frontend.h"
+#include "mapping/bundle_adjustment.h"
+#include "mapping/map.h"
+#include "registration/registration.h"
+
+namespace jr {
+
+// Object maps are small against the frame: of all frame points matched to an object map most
+// are static points matched by chance, so the paper's 0.4 inlier ratio over the whole frame
+// rejects correct object poses. Object maps use a mutual descriptor check and a lower ratio;
+// segment RANSAC accepts the few matches of a small object's segment.
+inline FrameRegistrationOptions DefaultObjectFrameRegistration() {
+  FrameRegistrationOptions o;
+  o.matcher.mutual = true;
+  o.ransac.min_inlier_ratio = 0.2;
+  o.ransac.min_matches = 8;
+  return o;
+}
+inline SegmentRegistrationOptions DefaultObjectSegmentRegistration() {
+  SegmentRegistrationOptions o;
+  o.segment_ransac.min_matches = 6;
+  o.final_ransac.min_matches = 8;
+  o.final_ransac.min_inlier_ratio = 0.3;
+  return o;
+}
+
+struct RegistrationConfig {
+  FrameRegistrationOptions frame;  // frame-based registration to the static map (eq. 1-2)
+  FrameRegistrationOptions object_frame = DefaultObjectFrameRegistration();  // ... to object maps
+  // Segment-based registration to every object map (eq. 3-4).
+  SegmentRegistrationOptions segment = DefaultObjectSegmentRegistration();
+  // Segment-based and frame-based poses of one object map "agree" (their inliers are fused)
+  // within these bounds; otherwise the segment-based registration alone counts (paper).
+  double fuse_max_translation_m = 0.02;  // > 0
+  double fuse_max_rotation_deg = 2.0;    // > 0
+  void Check() const;
+};
+
+// Moving-object detection (paper, "Moving Object Detection") and the extensions of issue 6.
+struct DetectionOptions {
+  bool enabled = true;
+  // A segment is moving when, of its 3D points matched to static landmarks, at least this
+  // fraction are outliers of the static registration ...
+  double min_outlier_ratio = 0.7;  // (0, 1]
+  int min_matched = 3;             // ... and at least this many matched, >= 1
+  int min_outliers = 3;            // ... and at least this many outliers, >= 1
+  // Frames in a row with a detection before a map is initialised (1 = the paper: at once).
+  int evidence_frames = 1;  // >= 1
+  // Beyond the paper (b): split the moving segments into groups of consistent motion, one map
+  // each. Two segments share a motion when one's motion moves the other's matched points to
+  // their landmarks within this distance (median).
+  bool split_by_motion = true;
+  double motion_consistency_m = 0.03;  // m, > 0
+  int min_group_points = 8;            // a new map needs this many 3D points, >= 3
+  // A moving segment's group grows by touching segments (no depth jump over at least
+  // min_adjacent_pixels pixel pairs) with at most max_adjacent_static_inliers static inliers.
+  bool grow_to_adjacent = true;
+  int min_adjacent_pixels = 20;         // >= 1
+  int max_adjacent_static_inliers = 1;  // >= 0
+  // Beyond the paper (a): static landmarks the new object's measurements matched, and static
+  // keyframe segments mostly made of them, leave the static map.
+  bool move_static_landmarks = true;
+  double segment_removal_fraction = 0.5;  // (0, 1]
+  int max_object_maps = 8;                // >= 0
+  void Check() const;
+};
+
+struct InitOptions {
+  // PNG mask (non-zero = object) seeding object map 1 on frame 0 from the segments that overlap
+  // it by more than min_overlap of their pixels (paper, scene 3). Empty: no seeding.
+  std::string object_mask;
+  double min_overlap = 0.5;  // (0, 1]
+  void Check() const;
+};
+
+// The front end with its extra geometry thread (results do not depend on it).
+inline FrontendOptions DefaultPipelineFrontend() {
+  FrontendOptions f;
+  f.num_threads = 2;
+  return f;
+}
+
+struct PipelineOptions {
+  FrontendOptions frontend = DefaultPipelineFrontend();
+  std::string vocabulary = "scenes/vocab/default_k64.vocab";  // VLAD vocabulary file
+  RegistrationConfig registration;
+  MappingOptions mapping;
+  DetectionOptions detection;
+  InitOptions init;
+  BundleAdjustmentOptions ba;
+  // An object map with fewer inliers than this is not localised in a frame.
+  int min_object_inliers = 8;  // >= 3
+  void Check() const;
+};
+
+}  // namespace jr

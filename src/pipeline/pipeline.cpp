@@ -1,0 +1,816 @@
+#include "pipeline/pipeline.h"
+
+#include <algorithm>
+#include <set>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "core/rng.h"
+#include "core/timer.h"
+#include "frontend/frontend.h"
+#include "geometry/align.h"
+#include "registration/matching.h"
+
+namespace jr {
+
+namespace {
+
+constexpr uint16_t kNoLabel = 65535;
+
+struct MapTrack {
+  bool tracked_last = false;  // localised in the previous processed frame
+  Rigid3 last_map_from_camera;
+  int keyframes_since_ba = 0;
+  std::unique_ptr<AsyncBundleAdjuster> async;
+};
+
+// Frame-based registration with the candidate matches kept (detection needs the measurements
+// that matched a static landmark, inliers or not).
+struct MatchedRegistration {
+  RegistrationResult reg;
+  LandmarkSet set;
+  std::vector<DescriptorMatch> matches;  // query = frame point, train = set.points index
+};
+
+std::vector<IndexPair> AllPlanePairs(const FrameFeatures& f, const LandmarkSet& set, int max) {
+  std::vector<IndexPair> out;
+  if (static_cast<long long>(f.planes.size()) * static_cast<long long>(set.planes.size()) > max) {
+    return out;
+  }
+  for (int i = 0; i < static_cast<int>(f.planes.size()); ++i) {
+    for (int j = 0; j < static_cast<int>(set.planes.size()); ++j) out.push_back({i, j});
+  }
+  return out;
+}
+
+MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam, const Map& map,
+                                  int last_n, const std::optional<Rigid3>& predicted,
+                                  const FrameRegistrationOptions& o, uint64_t seed) {
+  MatchedRegistration m;
+  m.set = BuildLandmarkSet(map, last_n);
+  if (!f.points.empty() && !m.set.points.empty()) {
+    if (predicted && o.guided_when_predicted) {
+      m.matches = MatchByProjection(f, m.set, *predicted, cam, o.projection);
+    } else {
+      m.matches = MatchDescriptors(f.descriptors, m.set.descriptors, o.matcher);
+    }
+  }
+  const std::vector<IndexPair> plane_pairs =
+      predicted ? MatchPlanes(f.planes, m.set.planes, *predicted, o.predicted_planes)
+                : AllPlanePairs(f, m.set, o.max_unguided_plane_pairs);
+  m.reg = RegisterMatches(f, cam, m.set, m.matches, plane_pairs, o.ransac, seed);
+  return m;
+}
+
+bool PosesAgree(const Rigid3& a, const Rigid3& b, double max_t, double max_rot_deg) {
+  const Rigid3 d = a.Inverse() * b;
+  return d.translation.norm() <= max_t && RotationAngle(d) * 180.0 / M_PI <= max_rot_deg;
+}
+
+// The fused registration of one object map (paper: segment-based first, frame-based second).
+struct ObjectRegistration {
+  bool success = false;
+  Rigid3 map_from_camera;
+  std::vector<MeasurementLandmark> point_inliers, plane_inliers;
+  std::vector<int> matched_segments;
+  int num_inliers = 0;
+  bool by_segments = false;
+};
+
+ObjectRegistration FuseObjectRegistrations(const RegistrationResult& frame_reg,
+                                           const SegmentRegistrationResult& seg,
+                                           const RegistrationConfig& o, int min_inliers) {
+  ObjectRegistration r;
+  const RegistrationResult& s = seg.registration;
+  const bool seg_ok = s.success && s.num_inliers >= min_inliers;
+  const bool frame_ok = frame_reg.success && frame_reg.num_inliers >= min_inliers;
+  if (!seg_ok && !frame_ok) return r;
+  r.success = true;
+  const RegistrationResult& first = seg_ok ? s : frame_reg;
+  r.by_segments = seg_ok;
+  r.map_from_camera = first.map_from_camera;
+  r.point_inliers = first.point_inliers;
+  r.plane_inliers = first.plane_inliers;
+  if (seg_ok) r.matched_segments = seg.matched_segments;
+  // Inliers of the other registration join when both poses agree; a measurement keeps the
+  // landmark the segment-based registration gave it.
+  if (seg_ok && frame_ok &&
+      PosesAgree(s.map_from_camera, frame_reg.map_from_camera, o.fuse_max_translation_m,
+                 o.fuse_max_rotation_deg)) {
+    std::unordered_set<int> have_p, have_pl;
+    std::unordered_set<LandmarkId> used_p, used_pl;
+    for (const auto& m : r.point_inliers) have_p.insert(m.measurement), used_p.insert(m.landmark);
+    for (const auto& m : r.plane_inliers) have_pl.insert(m.measurement), used_pl.insert(m.landmark);
+    for (const auto& m : frame_reg.point_inliers) {
+      if (!have_p.count(m.measurement) && !used_p.count(m.landmark)) r.point_inliers.push_back(m);
+    }
+    for (const auto& m : frame_reg.plane_inliers) {
+      if (!have_pl.count(m.measurement) && !used_pl.count(m.landmark)) r.plane_inliers.push_back(m);
+    }
+  }
+  r.num_inliers = static_cast<int>(r.point_inliers.size() + r.plane_inliers.size());
+  return r;
+}
+
+// Pairs of segments (a < b) touching in the image (4-neighbours) with depths within the
+// depth-discontinuity bound, and the number of such pixel pairs.
+std::map<std::pair<int, int>, int> SegmentAdjacency(const cv::Mat& labels, const cv::Mat& depth) {
+  std::map<std::pair<int, int>, int> adj;
+  const bool has_depth = !depth.empty() && depth.size() == labels.size();
+  auto near = [&](int v0, int u0, int v1, int u1) {
+    if (!has_depth) return true;
+    const float z0 = depth.at<float>(v0, u0), z1 = depth.at<float>(v1, u1);
+    if (!(z0 > 0) || !(z1 > 0)) return false;
+    return std::abs(z0 - z1) < 4.0 * DepthSigma(z0) + 0.02 * z0;
+  };
+  for (int v = 0; v < labels.rows; ++v) {
+    for (int u = 0; u < labels.cols; ++u) {
+      const int a = labels.at<int>(v, u);
+      if (a < 0) continue;
+      // Segments are separated by a thin band of unlabelled pixels at depth edges: look up to
+      // 2 px away.
+      for (int step = 1; step <= 2; ++step) {
+        if (u + step < labels.cols) {
+          const int b = labels.at<int>(v, u + step);
+          if (b >= 0 && b != a && near(v, u, v, u + step)) ++adj[{std::min(a, b), std::max(a, b)}];
+        }
+        if (v + step < labels.rows) {
+          const int b = labels.at<int>(v + step, u);
+          if (b >= 0 && b != a && near(v, u, v + step, u)) ++adj[{std::min(a, b), std::max(a, b)}];
+        }
+      }
+    }
+  }
+  return adj;
+}
+
+// Rigid b_from_a of point pairs with outliers: fit all, keep pairs within 2 tol, refit.
+Alignment RobustMotion(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
+                       double tol) {
+  Alignment al = AlignUmeyama(a, b, false);
+  for (int round = 0; round < 2 && al.success; ++round) {
+    std::vector<Eigen::Vector3d> ka, kb;
+    for (size_t i = 0; i < a.size(); ++i) {
+      if ((al.b_from_a * a[i] - b[i]).norm() < 2.0 * tol * (2 - round)) {
+        ka.push_back(a[i]);
+        kb.push_back(b[i]);
+      }
+    }
+    if (ka.size() < 3 || ka.size() == a.size()) break;
+    al = AlignUmeyama(ka, kb, false);
+  }
+  return al;
+}
+
+}  // namespace
+
+Classification ClassifyMeasurements(const FrameFeatures& f, bool static_ok,
+                                    const std::vector<ObjectClaims>& objects) {
+  Classification c;
+  const int unclaimed = static_ok ? 0 : -1;
+  c.point_map.assign(f.points.size(), unclaimed);
+  c.plane_map.assign(f.planes.size(), unclaimed);
+  // Strength of a claim: (level, inliers): a matched segment beats an inlier (Algorithm 1,
+  // lines 15-17 before 19-20); among object maps at the same level more inliers win.
+  std::vector<std::pair<int, int>> point_best(f.points.size(), {0, 0});
+  std::vector<std::pair<int, int>> plane_best(f.planes.size(), {0, 0});
+  auto claim = [](std::pair<int, int>& best, int& label, int level, int inliers, MapId map) {
+    const std::pair<int, int> s{level, inliers};
+    if (s > best) {
+      best = s;
+      label = map;
+    }
+  };
+  for (const ObjectClaims& o : objects) {
+    if (!o.success) continue;
+    const std::set<int> matched(o.matched_segments.begin(), o.matched_segments.end());
+    for (size_t i = 0; i < f.points.size(); ++i) {
+      const int s = f.points[i].segment;
+      if (s >= 0 && matched.count(s)) claim(point_best[i], c.point_map[i], 2, o.num_inliers, o.map);
+    }
+    for (size_t i = 0; i < f.planes.size(); ++i) {
+      const int s = f.planes[i].segment;
+      if (s >= 0 && matched.count(s)) claim(plane_best[i], c.plane_map[i], 2, o.num_inliers, o.map);
+    }
+    for (int i : o.point_inliers) {
+      if (i >= 0 && i < static_cast<int>(f.points.size())) {
+        claim(point_best[static_cast<size_t>(i)], c.point_map[static_cast<size_t>(i)], 1,
+              o.num_inliers, o.map);
+      }
+    }
+    for (int i : o.plane_inliers) {
+      if (i >= 0 && i < static_cast<int>(f.planes.size())) {
+        claim(plane_best[static_cast<size_t>(i)], c.plane_map[static_cast<size_t>(i)], 1,
+              o.num_inliers, o.map);
+      }
+    }
+  }
+  return c;
+}
+
+struct Pipeline::Impl {
+  PipelineOptions o;
+  Intrinsics cam;
+  const Vocabulary* vocab = nullptr;
+  uint64_t seed = 0;
+  cv::Mat init_mask;
+  std::vector<MapTrack> tracks;
+  int evidence = 0;  // consecutive frames with a detection
+  bool initialised = false;
+};
+
+const std::vector<std::string>& Pipeline::StageNames() {
+  static const std::vector<std::string> names = {"frontend",
+                                                 "static_registration",
+                                                 "object_registration",
+                                                 "classification",
+                                                 "detection",
+                                                 "map_update",
+                                                 "ba"};
+  return names;
+}
+
+Pipeline::Pipeline(const PipelineOptions& options, const Intrinsics& camera,
+                   const Vocabulary* vocab, uint64_t seed, cv::Mat init_object_mask)
+    : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  impl_->o = options;
+  impl_->cam = camera;
+  impl_->vocab = vocab;
+  impl_->seed = seed;
+  impl_->init_mask = init_object_mask;
+  if (!init_object_mask.empty()) {
+    JR_CHECK(init_object_mask.cols == camera.width && init_object_mask.rows == camera.height,
+             "init.object_mask: the mask is " + std::to_string(init_object_mask.cols) + "x" +
+                 std::to_string(init_object_mask.rows) + ", the sequence " +
+                 std::to_string(camera.width) + "x" + std::to_string(camera.height));
+  }
+}
+
+Pipeline::~Pipeline() = default;
+
+FrameOutput Pipeline::SkipFrame(int frame, double timestamp, const std::string& reason) {
+  FrameOutput out;
+  out.frame = frame;
+  out.timestamp = timestamp;
+  out.status = "skipped";
+  out.reason = reason;
+  for (const Map& m : maps_) out.stats[m.id()] = Stats(m);
+  for (MapTrack& t : impl_->tracks) t.tracked_last = false;
+  for (const std::string& s : StageNames()) out.timings_ms.emplace_back(s, 0.0);
+  return out;
+}
+
+FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& bgr,
+                                   const cv::Mat& depth) {
+  Impl& I = *impl_;
+  const PipelineOptions& o = I.o;
+  FrameOutput out;
+  out.frame = frame;
+  out.timestamp = timestamp;
+  std::map<std::string, double> ms;
+  for (const std::string& s : StageNames()) ms[s] = 0.0;
+
+  // Asynchronous bundle adjustment results merge here, under the adjuster's lock, at a frame
+  // boundary (so a frame never sees half of a result).
+  {
+    Timer t;
+    for (size_t k = 0; k < maps_.size(); ++k) {
+      if (!I.tracks[k].async) continue;
+      if (auto done = I.tracks[k].async->TakeResult()) {
+        if (done->result.success) {
+          MergeAdjustedMap(done->adjusted, done->snapshot_keyframes, &maps_[k]);
+          out.events.push_back("ba merged map " + std::to_string(k) + " at frame " +
+                               std::to_string(frame) + " (" +
+                               std::to_string(done->snapshot_keyframes) + " keyframes, " +
+                               std::to_string(done->result.total_ms) + " ms)");
+        }
+      }
+    }
+    ms["ba"] += t.ElapsedMs();
+  }
+
+  Timer t_front;
+  FrontendResult fr = ExtractFrameFeatures(bgr, depth, I.cam, o.frontend, I.vocab);
+  const FrameFeatures& f = fr.features;
+  ms["frontend"] = t_front.ElapsedMs();
+
+  auto finish = [&](FrameOutput& res) {
+    for (const Map& m : maps_) res.stats[m.id()] = Stats(m);
+    double total = 0.0;
+    for (const std::string& s : StageNames()) {
+      res.timings_ms.emplace_back(s, ms[s]);
+      total += ms[s];
+    }
+    (void)total;
+  };
+
+  Classification cls;
+  cls.point_map.assign(f.points.size(), -1);
+  cls.plane_map.assign(f.planes.size(), -1);
+  auto make_labels = [&]() {
+    for (size_t i = 0; i < f.points.size(); ++i) {
+      const PointMeasurement& p = f.points[i];
+      out.labels.push_back({p.has_depth, p.uv.x(), p.uv.y(), p.has_depth ? p.p_in_camera.z() : 0.0,
+                            p.segment, cls.point_map[i]});
+    }
+    // Segment labels: a plane segment takes its plane's map, a depth segment the majority of
+    // its points' maps; segments without any assigned measurement stay "none".
+    std::vector<uint16_t> seg_label(f.segments.size(), kNoLabel);
+    for (size_t s = 0; s < f.segments.size(); ++s) {
+      const Segment& seg = f.segments[s];
+      if (seg.plane >= 0 && cls.plane_map[static_cast<size_t>(seg.plane)] >= 0) {
+        seg_label[s] = static_cast<uint16_t>(cls.plane_map[static_cast<size_t>(seg.plane)]);
+        continue;
+      }
+      std::map<int, int> votes;
+      for (int p : seg.points) {
+        const int m = cls.point_map[static_cast<size_t>(p)];
+        if (m >= 0) ++votes[m];
+      }
+      int best = -1, best_n = 0;
+      for (const auto& [m, n] : votes) {
+        if (n > best_n) best = m, best_n = n;
+      }
+      if (best >= 0) seg_label[s] = static_cast<uint16_t>(best);
+    }
+    out.label_image = cv::Mat(I.cam.height, I.cam.width, CV_16UC1, cv::Scalar(kNoLabel));
+    if (!f.segment_labels.empty()) {
+      for (int v = 0; v < f.segment_labels.rows; ++v) {
+        const int* src = f.segment_labels.ptr<int>(v);
+        uint16_t* dst = out.label_image.ptr<uint16_t>(v);
+        for (int u = 0; u < f.segment_labels.cols; ++u) {
+          if (src[u] >= 0) dst[u] = seg_label[static_cast<size_t>(src[u])];
+        }
+      }
+    }
+  };
+
+  if (f.points.empty() && f.planes.empty()) {
+    out.status = "lost";
+    out.reason = "no features";
+    for (MapTrack& t : I.tracks) t.tracked_last = false;
+    make_labels();
+    finish(out);
+    return out;
+  }
+
+  // --- First frame: the static map (and, with init.object_mask, object map 1). ---
+  if (!I.initialised) {
+    Timer t;
+    std::vector<bool> seg_is_object(f.segments.size(), false);
+    if (!I.init_mask.empty() && !f.segment_labels.empty()) {
+      std::vector<int> inside(f.segments.size(), 0), total(f.segments.size(), 0);
+      for (int v = 0; v < f.segment_labels.rows; ++v) {
+        for (int u = 0; u < f.segment_labels.cols; ++u) {
+          const int s = f.segment_labels.at<int>(v, u);
+          if (s < 0) continue;
+          ++total[static_cast<size_t>(s)];
+          const bool m = I.init_mask.depth() == CV_16U ? I.init_mask.at<uint16_t>(v, u) != 0
+                                                       : I.init_mask.at<uint8_t>(v, u) != 0;
+          inside[static_cast<size_t>(s)] += m;
+        }
+      }
+      for (size_t s = 0; s < f.segments.size(); ++s) {
+        seg_is_object[s] =
+            total[s] > 0 && inside[s] > o.init.min_overlap * static_cast<double>(total[s]);
+      }
+    }
+    MapUpdateInput st, ob;
+    for (MapUpdateInput* in : {&st, &ob}) {
+      in->frame = frame;
+      in->timestamp = timestamp;
+      in->features = &f;
+      in->camera = &I.cam;
+      in->force_keyframe = true;
+    }
+    for (size_t i = 0; i < f.points.size(); ++i) {
+      const int s = f.points[i].segment;
+      const bool obj = s >= 0 && seg_is_object[static_cast<size_t>(s)];
+      (obj ? ob : st).points.push_back(static_cast<int>(i));
+      cls.point_map[i] = obj ? 1 : 0;
+    }
+    for (size_t i = 0; i < f.planes.size(); ++i) {
+      const int s = f.planes[i].segment;
+      const bool obj = s >= 0 && seg_is_object[static_cast<size_t>(s)];
+      (obj ? ob : st).planes.push_back(static_cast<int>(i));
+      cls.plane_map[i] = obj ? 1 : 0;
+    }
+    maps_.emplace_back(0);
+    maps_[0].created_frame = frame;
+    UpdateMap(&maps_[0], st, o.mapping);
+    I.tracks.emplace_back();
+    I.tracks[0].tracked_last = true;
+    out.world_from_camera = Rigid3::Identity();
+    if (!ob.points.empty() || !ob.planes.empty()) {
+      maps_.emplace_back(1);
+      maps_[1].created_frame = frame;
+      UpdateMap(&maps_[1], ob, o.mapping);
+      I.tracks.emplace_back();
+      I.tracks[1].tracked_last = true;
+      out.camera_from_objectmap[1] = Rigid3::Identity();
+      out.events.push_back("object map 1 seeded from init.object_mask at frame " +
+                           std::to_string(frame));
+    }
+    for (size_t k = 0; k < maps_.size(); ++k) {
+      if (o.ba.async()) I.tracks[k].async = std::make_unique<AsyncBundleAdjuster>(I.cam, o.ba);
+    }
+    I.initialised = true;
+    ms["map_update"] = t.ElapsedMs();
+    make_labels();
+    finish(out);
+    return out;
+  }
+
+  // --- Frame-based registration to the static map (last N keyframes; all when lost). ---
+  Timer t_static;
+  MapTrack& st_track = I.tracks[0];
+  const std::optional<Rigid3> st_pred =
+      st_track.tracked_last ? std::optional<Rigid3>(st_track.last_map_from_camera) : std::nullopt;
+  MatchedRegistration sreg = RegisterToMap(
+      f, I.cam, maps_[0], st_track.tracked_last ? o.mapping.local_keyframes : 0, st_pred,
+      o.registration.frame, DeriveSeed(I.seed, static_cast<uint64_t>(frame) * 1024));
+  if (!sreg.reg.success && st_track.tracked_last) {
+    // Relocalise over every keyframe before declaring the frame lost.
+    sreg = RegisterToMap(f, I.cam, maps_[0], 0, std::nullopt, o.registration.frame,
+                         DeriveSeed(I.seed, static_cast<uint64_t>(frame) * 1024 + 1));
+  }
+  const bool static_ok = sreg.reg.success;
+  std::unordered_set<int> static_outlier;
+  if (static_ok) {
+    for (const DescriptorMatch& m : sreg.matches) static_outlier.insert(m.query);
+    for (const auto& m : sreg.reg.point_inliers) static_outlier.erase(m.measurement);
+  }
+  ms["static_registration"] = t_static.ElapsedMs();
+
+  // --- Frame- and segment-based registration to every object map. ---
+  Timer t_obj;
+  std::vector<ObjectRegistration> oregs(maps_.size());
+  for (size_t k = 1; k < maps_.size(); ++k) {
+    MapTrack& tr = I.tracks[k];
+    const std::optional<Rigid3> pred =
+        tr.tracked_last ? std::optional<Rigid3>(tr.last_map_from_camera) : std::nullopt;
+    const uint64_t s = DeriveSeed(I.seed, static_cast<uint64_t>(frame) * 1024 + 2 * k + 2);
+    MatchedRegistration freg = RegisterToMap(f, I.cam, maps_[k], o.mapping.local_keyframes, pred,
+                                             o.registration.object_frame, s);
+    const LandmarkSet all = BuildLandmarkSet(maps_[k], 0);
+    SegmentRegistrationResult seg = RegisterSegments(f, I.cam, all, o.registration.segment, s + 1);
+    oregs[k] = FuseObjectRegistrations(freg.reg, seg, o.registration, o.min_object_inliers);
+    LogDebug("frame ", frame, " object map ", k, ": frame-based ",
+             freg.reg.success ? "ok" : freg.reg.reason, " (", freg.reg.num_matched, " matched, ",
+             freg.reg.num_inliers, " inliers), segment-based ",
+             seg.registration.success ? "ok" : seg.registration.reason, " (",
+             seg.registration.num_matched, " matched, ", seg.registration.num_inliers, " inliers, ",
+             seg.attempts.size(), " attempts, ", seg.matched_segments.size(),
+             " matched segments), landmarks ", all.points.size());
+    if (oregs[k].success && !tr.tracked_last) {
+      out.events.push_back("object map " + std::to_string(k) + " relocalised at frame " +
+                           std::to_string(frame) +
+                           (oregs[k].by_segments ? " (segment-based)" : " (frame-based)"));
+    }
+  }
+  ms["object_registration"] = t_obj.ElapsedMs();
+
+  // --- Classification (Algorithm 1, several object maps). ---
+  Timer t_cls;
+  std::vector<ObjectClaims> claims;
+  for (size_t k = 1; k < maps_.size(); ++k) {
+    ObjectClaims c;
+    c.map = static_cast<MapId>(k);
+    c.success = oregs[k].success;
+    c.num_inliers = oregs[k].num_inliers;
+    c.matched_segments = oregs[k].matched_segments;
+    for (const auto& m : oregs[k].point_inliers) c.point_inliers.push_back(m.measurement);
+    for (const auto& m : oregs[k].plane_inliers) c.plane_inliers.push_back(m.measurement);
+    claims.push_back(std::move(c));
+  }
+  cls = ClassifyMeasurements(f, static_ok, claims);
+  ms["classification"] = t_cls.ElapsedMs();
+
+  // --- Moving-object detection on the measurements no object map claimed. ---
+  Timer t_det;
+  const DetectionOptions& d = o.detection;
+  bool detected = false;
+  if (static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps) {
+    std::unordered_map<int, LandmarkId> static_match;  // frame point -> static landmark
+    for (const DescriptorMatch& m : sreg.matches) {
+      static_match[m.query] = sreg.set.points[static_cast<size_t>(m.train)].id;
+    }
+    std::unordered_set<int> static_inlier;
+    for (const auto& m : sreg.reg.point_inliers) static_inlier.insert(m.measurement);
+    std::unordered_map<LandmarkId, Eigen::Vector3d> lm_pos;
+    for (const PointLandmark& p : sreg.set.points) lm_pos[p.id] = p.p_in_map;
+
+    struct Candidate {
+      int segment;
+      std::vector<Eigen::Vector3d> p_cam, p_map;  // outlier matches
+      std::vector<LandmarkId> matched_landmarks;
+      Alignment motion;  // map_from_camera of the segment's own motion
+    };
+    std::vector<Candidate> cands;
+    for (size_t s = 0; s < f.segments.size(); ++s) {
+      const Segment& seg = f.segments[s];
+      bool claimed = false;
+      for (int p : seg.points) claimed |= cls.point_map[static_cast<size_t>(p)] > 0;
+      if (seg.plane >= 0) claimed |= cls.plane_map[static_cast<size_t>(seg.plane)] > 0;
+      if (claimed) continue;
+      Candidate c;
+      c.segment = static_cast<int>(s);
+      int matched = 0, outliers = 0;
+      for (int p : seg.points) {
+        const PointMeasurement& pm = f.points[static_cast<size_t>(p)];
+        auto it = static_match.find(p);
+        if (!pm.has_depth || it == static_match.end()) continue;
+        ++matched;
+        c.matched_landmarks.push_back(it->second);
+        if (static_inlier.count(p)) continue;
+        ++outliers;
+        c.p_cam.push_back(pm.p_in_camera);
+        c.p_map.push_back(lm_pos[it->second]);
+      }
+      if (matched >= 3) {
+        LogDebug("frame ", frame, " segment ", s, ": ", seg.points.size(), " points, ", matched,
+                 " static-matched, ", outliers, " outliers");
+      }
+      if (matched < d.min_matched || outliers < d.min_outliers ||
+          outliers < d.min_outlier_ratio * matched) {
+        continue;
+      }
+      // The outlier matches of a moving segment share one rigid motion; wrong descriptor
+      // matches (repeated texture) do not. Fit, drop far pairs, refit, count agreeing pairs.
+      c.motion = RobustMotion(c.p_cam, c.p_map, d.motion_consistency_m);
+      int agree = 0;
+      if (c.motion.success) {
+        for (size_t i = 0; i < c.p_cam.size(); ++i) {
+          agree += (c.motion.b_from_a * c.p_cam[i] - c.p_map[i]).norm() < d.motion_consistency_m;
+        }
+      }
+      LogDebug("frame ", frame, " segment ", s, ": candidate, ", agree, " of ", c.p_cam.size(),
+               " outliers share one motion");
+      if (agree < d.min_outliers || agree < 0.5 * static_cast<double>(c.p_cam.size())) continue;
+      cands.push_back(std::move(c));
+    }
+    I.evidence = cands.empty() ? 0 : I.evidence + 1;
+    if (!cands.empty() && I.evidence >= d.evidence_frames) {
+      // Groups of consistent motion (beyond the paper (b)); without splitting one group.
+      std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
+        return a.p_cam.size() != b.p_cam.size() ? a.p_cam.size() > b.p_cam.size()
+                                                : a.segment < b.segment;
+      });
+      auto median_residual = [](const Rigid3& T, const Candidate& c) {
+        std::vector<double> r;
+        for (size_t i = 0; i < c.p_cam.size(); ++i)
+          r.push_back((T * c.p_cam[i] - c.p_map[i]).norm());
+        std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+        return r[r.size() / 2];
+      };
+      struct Group {
+        std::vector<int> members;  // indices into cands
+        Rigid3 motion;
+        bool has_motion = false;
+      };
+      std::vector<Group> groups;
+      for (size_t i = 0; i < cands.size(); ++i) {
+        int joined = -1;
+        for (size_t g = 0; g < groups.size() && joined < 0; ++g) {
+          if (!d.split_by_motion) {
+            joined = static_cast<int>(g);
+          } else if (groups[g].has_motion &&
+                     median_residual(groups[g].motion, cands[i]) < d.motion_consistency_m) {
+            joined = static_cast<int>(g);
+          } else if (cands[i].motion.success &&
+                     median_residual(cands[i].motion.b_from_a, cands[groups[g].members[0]]) <
+                         d.motion_consistency_m) {
+            joined = static_cast<int>(g);
+          }
+        }
+        if (joined < 0) {
+          if (d.split_by_motion && !cands[i].motion.success && !groups.empty()) continue;
+          groups.push_back(
+              {{static_cast<int>(i)}, cands[i].motion.b_from_a, cands[i].motion.success});
+          continue;
+        }
+        Group& g = groups[static_cast<size_t>(joined)];
+        g.members.push_back(static_cast<int>(i));
+        std::vector<Eigen::Vector3d> a, b;
+        for (int m : g.members) {
+          a.insert(a.end(), cands[m].p_cam.begin(), cands[m].p_cam.end());
+          b.insert(b.end(), cands[m].p_map.begin(), cands[m].p_map.end());
+        }
+        const Alignment al = AlignUmeyama(a, b, false);
+        if (al.success) g.motion = al.b_from_a, g.has_motion = true;
+      }
+      // A moving segment's neighbours in 3D (touching in the image without a depth jump) that
+      // no static landmark explains (no static inliers) join its group: faces of a box seen for
+      // the first time have no matches but move with the face that has.
+      std::vector<int> group_of_segment(f.segments.size(), -1);
+      for (size_t g = 0; g < groups.size(); ++g) {
+        for (int m : groups[g].members) {
+          group_of_segment[static_cast<size_t>(cands[static_cast<size_t>(m)].segment)] =
+              static_cast<int>(g);
+        }
+      }
+      if (d.grow_to_adjacent && !f.segment_labels.empty()) {
+        std::vector<int> inliers_of_segment(f.segments.size(), 0);
+        std::vector<bool> claimed_segment(f.segments.size(), false);
+        for (int i : static_inlier) {
+          const int sg = f.points[static_cast<size_t>(i)].segment;
+          if (sg >= 0) ++inliers_of_segment[static_cast<size_t>(sg)];
+        }
+        for (size_t i = 0; i < f.points.size(); ++i) {
+          if (cls.point_map[i] > 0 && f.points[i].segment >= 0) {
+            claimed_segment[static_cast<size_t>(f.points[i].segment)] = true;
+          }
+        }
+        const std::map<std::pair<int, int>, int> adjacency =
+            SegmentAdjacency(f.segment_labels, depth);
+        bool grew = true;
+        while (grew) {
+          grew = false;
+          for (const auto& [ab, n] : adjacency) {
+            if (n < d.min_adjacent_pixels) continue;
+            for (int side = 0; side < 2; ++side) {
+              const int from = side ? ab.second : ab.first, to = side ? ab.first : ab.second;
+              const int g = group_of_segment[static_cast<size_t>(from)];
+              if (g < 0 || group_of_segment[static_cast<size_t>(to)] >= 0) continue;
+              if (claimed_segment[static_cast<size_t>(to)] ||
+                  inliers_of_segment[static_cast<size_t>(to)] > d.max_adjacent_static_inliers) {
+                continue;
+              }
+              group_of_segment[static_cast<size_t>(to)] = g;
+              grew = true;
+            }
+          }
+        }
+      }
+      std::vector<LandmarkId> moved_out;
+      for (const Group& g : groups) {
+        if (static_cast<int>(maps_.size()) - 1 >= d.max_object_maps) break;
+        MapUpdateInput in;
+        in.frame = frame;
+        in.timestamp = timestamp;
+        in.features = &f;
+        in.camera = &I.cam;
+        in.force_keyframe = true;
+        std::set<int> segs;
+        const int gi = static_cast<int>(&g - groups.data());
+        for (size_t sg = 0; sg < f.segments.size(); ++sg) {
+          if (group_of_segment[sg] == gi) segs.insert(static_cast<int>(sg));
+        }
+        int n3d = 0;
+        for (size_t i = 0; i < f.points.size(); ++i) {
+          if (f.points[i].segment >= 0 && segs.count(f.points[i].segment)) {
+            in.points.push_back(static_cast<int>(i));
+            n3d += f.points[i].has_depth;
+          }
+        }
+        if (n3d < d.min_group_points) continue;
+        for (size_t i = 0; i < f.planes.size(); ++i) {
+          if (f.planes[i].segment >= 0 && segs.count(f.planes[i].segment)) {
+            in.planes.push_back(static_cast<int>(i));
+          }
+        }
+        const MapId id = static_cast<MapId>(maps_.size());
+        maps_.emplace_back(id);
+        maps_.back().created_frame = frame;
+        UpdateMap(&maps_.back(), in, o.mapping);
+        I.tracks.emplace_back();
+        MapTrack& tr = I.tracks.back();
+        tr.tracked_last = true;
+        tr.last_map_from_camera = Rigid3::Identity();
+        if (o.ba.async()) tr.async = std::make_unique<AsyncBundleAdjuster>(I.cam, o.ba);
+        for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = id;
+        for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = id;
+        out.camera_from_objectmap[id] = Rigid3::Identity();
+        for (int m : g.members) {
+          const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
+          moved_out.insert(moved_out.end(), l.begin(), l.end());
+        }
+        out.events.push_back("object map " + std::to_string(id) + " created at frame " +
+                             std::to_string(frame) + " from " + std::to_string(segs.size()) +
+                             " segment(s), " + std::to_string(n3d) + " 3D points");
+        detected = true;
+      }
+      if (detected) I.evidence = 0;
+      // Beyond the paper (a): the new objects' landmarks leave the static map, with the static
+      // keyframe segments mostly made of them.
+      if (detected && d.move_static_landmarks && !moved_out.empty()) {
+        const std::set<LandmarkId> gone(moved_out.begin(), moved_out.end());
+        std::vector<LandmarkId> points(gone.begin(), gone.end()), planes;
+        for (const Keyframe& kf : maps_[0].keyframes()) {
+          for (const KeyframeSegment& ks : kf.segments) {
+            if (ks.point_ids.empty()) continue;
+            int n = 0;
+            for (LandmarkId l : ks.point_ids) n += gone.count(l) > 0;
+            if (n >= d.segment_removal_fraction * static_cast<double>(ks.point_ids.size())) {
+              points.insert(points.end(), ks.point_ids.begin(), ks.point_ids.end());
+              planes.insert(planes.end(), ks.plane_ids.begin(), ks.plane_ids.end());
+            }
+          }
+        }
+        maps_[0].RemovePoints(points);
+        maps_[0].RemovePlanes(planes);
+        out.events.push_back("moved " + std::to_string(points.size()) + " point and " +
+                             std::to_string(planes.size()) +
+                             " plane landmarks out of the static map");
+      }
+    }
+  }
+  ms["detection"] = t_det.ElapsedMs();
+
+  // --- Map update: only maps whose registration succeeded. ---
+  Timer t_upd;
+  std::vector<MapId> new_keyframes;
+  auto update = [&](MapId k, const Rigid3& pose, const std::vector<MeasurementLandmark>& pin,
+                    const std::vector<MeasurementLandmark>& plin) {
+    MapUpdateInput in;
+    in.frame = frame;
+    in.timestamp = timestamp;
+    in.map_from_camera = pose;
+    in.features = &f;
+    in.camera = &I.cam;
+    for (size_t i = 0; i < f.points.size(); ++i) {
+      // A static-map measurement that matched a landmark but is no inlier of the pose is
+      // suspect (a mover not yet detected, a wrong match): it neither observes nor creates.
+      if (k == 0 && static_outlier.count(static_cast<int>(i))) continue;
+      if (cls.point_map[i] == k) in.points.push_back(static_cast<int>(i));
+    }
+    for (size_t i = 0; i < f.planes.size(); ++i) {
+      if (cls.plane_map[i] == k) in.planes.push_back(static_cast<int>(i));
+    }
+    in.point_matches = pin;
+    in.plane_matches = plin;
+    if (UpdateMap(&maps_[static_cast<size_t>(k)], in, o.mapping).keyframe_added) {
+      new_keyframes.push_back(k);
+    }
+  };
+  if (static_ok) {
+    update(0, sreg.reg.map_from_camera, sreg.reg.point_inliers, sreg.reg.plane_inliers);
+    out.world_from_camera = sreg.reg.map_from_camera;
+    I.tracks[0].tracked_last = true;  // (not st_track: detection may have grown I.tracks)
+    I.tracks[0].last_map_from_camera = sreg.reg.map_from_camera;
+  } else {
+    I.tracks[0].tracked_last = false;
+    out.status = "lost";
+    out.reason = "static registration failed: " + sreg.reg.reason;
+  }
+  for (size_t k = 1; k < oregs.size(); ++k) {
+    MapTrack& tr = I.tracks[k];
+    if (oregs[k].success) {
+      update(static_cast<MapId>(k), oregs[k].map_from_camera, oregs[k].point_inliers,
+             oregs[k].plane_inliers);
+      out.camera_from_objectmap[static_cast<MapId>(k)] = oregs[k].map_from_camera.Inverse();
+      tr.tracked_last = true;
+      tr.last_map_from_camera = oregs[k].map_from_camera;
+    } else {
+      tr.tracked_last = false;
+    }
+  }
+  ms["map_update"] = t_upd.ElapsedMs();
+
+  // --- Bundle adjustment of the maps that got a keyframe. ---
+  Timer t_ba;
+  if (!o.ba.off()) {
+    for (MapId k : new_keyframes) {
+      MapTrack& tr = I.tracks[static_cast<size_t>(k)];
+      if (++tr.keyframes_since_ba < o.ba.every_keyframes) continue;
+      if (o.ba.async()) {
+        if (tr.async && tr.async->Submit(maps_[static_cast<size_t>(k)])) tr.keyframes_since_ba = 0;
+      } else {
+        BundleAdjust(&maps_[static_cast<size_t>(k)], I.cam, o.ba);
+        tr.keyframes_since_ba = 0;
+      }
+    }
+  }
+  ms["ba"] += t_ba.ElapsedMs();
+
+  make_labels();
+  finish(out);
+  return out;
+}
+
+std::vector<std::string> Pipeline::Finish() {
+  std::vector<std::string> log;
+  Impl& I = *impl_;
+  if (I.o.ba.off()) return log;
+  for (size_t k = 0; k < maps_.size(); ++k) {
+    MapTrack& tr = I.tracks[k];
+    if (tr.async) {
+      tr.async->Wait();
+      if (auto done = tr.async->TakeResult(); done && done->result.success) {
+        MergeAdjustedMap(done->adjusted, done->snapshot_keyframes, &maps_[k]);
+        log.push_back("ba merged map " + std::to_string(k) + " at the end");
+      }
+    }
+    const BundleAdjustmentResult r = BundleAdjust(&maps_[k], I.cam, I.o.ba);
+    log.push_back("final ba map " + std::to_string(k) + ": " +
+                  (r.success ? "ok" : "skipped (" + r.reason + ")") + ", " +
+                  std::to_string(r.residuals) + " residuals, cost " +
+                  std::to_string(r.initial_cost) + " -> " + std::to_string(r.final_cost));
+  }
+  return log;
+}
+
+}  // namespace jr

@@ -1,0 +1,95 @@
+#pragma once
+// The per-frame orchestration of the joint reconstruction (paper, Figure 2 and Algorithm 1):
+//   1. front end (points, planes, segments, VLAD);
+//   2. frame-based registration of the frame to every map (static: its last N keyframes);
+//   3. segment-based registration to every object map over all its keyframes (this is also
+//      the relocalisation of a lost object map), fused with the frame-based result
+//      (segment-based pose first, inliers fused with segment priority);
+//   4. classification, Algorithm 1 generalised to several object maps;
+//   5. moving-object detection on the measurements no object map claimed: segments whose
+//      static-matched points are mostly static outliers start new object maps (split by motion
+//      consistency, static landmarks of the object moved out of the static map);
+//   6. map update of every map whose registration succeeded, bundle adjustment per map.
+// No ground truth is read here. Map 0 is the static map (the dominant motion of the first
+// frame), k >= 1 object maps.
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "frontend/vlad.h"
+#include "geometry/camera.h"
+#include "mapping/bundle_adjustment.h"
+#include "mapping/map.h"
+#include "pipeline/options.h"
+
+namespace jr {
+
+struct LabelRow {
+  bool has_depth = false;
+  double u = 0.0, v = 0.0, depth_m = 0.0;
+  int segment = -1;
+  int map = -1;  // 0 static, k object map, -1 none
+};
+
+struct FrameOutput {
+  int frame = -1;
+  double timestamp = 0.0;
+  std::string status = "ok";  // ok | lost | skipped (docs/run-folder.md)
+  std::string reason;
+  std::optional<Rigid3> world_from_camera;                 // static map, online estimate
+  std::map<MapId, Rigid3> camera_from_objectmap;           // object maps localised in this frame
+  std::vector<LabelRow> labels;                            // one per point measurement
+  cv::Mat label_image;                                     // CV_16UC1, empty when not processed
+  std::map<MapId, MapStats> stats;                         // every map after this frame
+  std::vector<std::pair<std::string, double>> timings_ms;  // per stage, in order
+  std::vector<std::string> events;  // map creation, relocalisation, BA merges
+};
+
+class Pipeline {
+ public:
+  // vocab may be null (no VLAD: segment-based registration finds nothing). init_object_mask:
+  // CV_8U or CV_16U, non-zero = object, seeds object map 1 on the first processed frame.
+  Pipeline(const PipelineOptions& options, const Intrinsics& camera, const Vocabulary* vocab,
+           uint64_t seed, cv::Mat init_object_mask = cv::Mat());
+  ~Pipeline();
+
+  FrameOutput ProcessFrame(int frame, double timestamp, const cv::Mat& bgr, const cv::Mat& depth);
+  // A frame that could not be read: recorded as skipped, maps untouched.
+  FrameOutput SkipFrame(int frame, double timestamp, const std::string& reason);
+  // Waits for asynchronous bundle adjustment, merges it, and runs a final adjustment of every
+  // map (sync and async modes). Returns log lines.
+  std::vector<std::string> Finish();
+
+  const std::vector<Map>& maps() const { return maps_; }
+
+  // Stage names, in the order of FrameOutput::timings_ms (timings.csv columns).
+  static const std::vector<std::string>& StageNames();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::vector<Map> maps_;
+};
+
+// Algorithm 1 generalised to several object maps, on registration results alone (exposed for
+// tests). For each object map: whether it localised, its inliers (fused), its matched frame
+// segments, and its inlier count (ties: more inliers wins).
+struct ObjectClaims {
+  MapId map = -1;
+  bool success = false;
+  int num_inliers = 0;
+  std::vector<int> matched_segments;
+  std::vector<int> point_inliers;  // frame point indices
+  std::vector<int> plane_inliers;  // frame plane indices
+};
+struct Classification {
+  std::vector<int> point_map;  // per frame point: 0 static, k object, -1 none
+  std::vector<int> plane_map;  // per frame plane
+};
+// static_ok: the static registration succeeded (else unclaimed measurements get -1).
+Classification ClassifyMeasurements(const FrameFeatures& frame, bool static_ok,
+                                    const std::vector<ObjectClaims>& objects);
+
+}  // namespace jr

@@ -1,0 +1,211 @@
+#include "pipeline/run.h"
+
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "core/log.h"
+#include "core/progress.h"
+#include "core/timer.h"
+#include "geometry/mesh.h"
+#include "io/ply.h"
+#include "io/tum.h"
+#include "pipeline/pipeline.h"
+
+namespace jr {
+
+namespace {
+
+double PeakRssMb() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+std::string Num(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", x);
+  return buf;
+}
+
+std::string Ms(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3f", x);
+  return buf;
+}
+
+}  // namespace
+
+std::string GitCommitOf(const std::filesystem::path& dir) {
+  const std::string cmd = "git -C '" + dir.string() + "' rev-parse HEAD 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return "";
+  char buf[128] = {0};
+  std::string out;
+  if (std::fgets(buf, sizeof buf, p)) out = buf;
+  const int rc = pclose(p);
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  if (rc != 0 || out.size() != 40) return "";
+  return out;
+}
+
+std::string RunSummary::Format() const {
+  std::ostringstream s;
+  s << "frames " << frames << " (ok " << ok << ", lost " << lost << ", skipped " << skipped
+    << "), maps " << maps << ", " << Num(wall_time_s) << " s ("
+    << Num(wall_time_s > 0 ? frames / wall_time_s : 0.0) << " fps), peak RSS " << Num(peak_rss_mb)
+    << " MB\n";
+  for (const std::string& e : events) s << "  " << e << "\n";
+  return s.str();
+}
+
+RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
+  Timer wall;
+  const PipelineOptions& po = ro.pipeline;
+  po.Check();
+  const Intrinsics& cam = seq.info().intrinsics;
+
+  Vocabulary vocab;
+  const bool has_vocab = !po.vocabulary.empty();
+  if (has_vocab) vocab = LoadVocabulary(po.vocabulary);
+  cv::Mat init_mask;
+  if (!po.init.object_mask.empty()) {
+    init_mask = cv::imread(po.init.object_mask, cv::IMREAD_UNCHANGED);
+    JR_CHECK(!init_mask.empty(), "init.object_mask: cannot read \"" + po.init.object_mask + "\"");
+    JR_CHECK(
+        init_mask.channels() == 1 && (init_mask.depth() == CV_8U || init_mask.depth() == CV_16U),
+        "init.object_mask: \"" + po.init.object_mask + "\" must be an 8- or 16-bit grey PNG");
+  }
+
+  StagedDir staged(ro.out_dir, ro.overwrite);
+  const fs::path dir = staged.path();
+  fs::create_directories(dir / "labels");
+  fs::create_directories(dir / "keyframes");
+  fs::create_directories(dir / "objects");
+  fs::create_directories(dir / "maps");
+
+  Json config = ro.config;
+  config["git_commit"] = ro.git_commit.empty() ? Json(nullptr) : Json(ro.git_commit);
+  config["seed"] = ro.seed;
+  config["sequence"] = {{"path", seq.dir().string()}, {"checksum", seq.Checksum()}};
+  WriteFileAtomic(dir / "config.json", DumpJson(config));
+
+  Pipeline pipe(po, cam, has_vocab ? &vocab : nullptr, ro.seed, init_mask);
+  const int n = ro.max_frames > 0 ? std::min(ro.max_frames, seq.NumFrames()) : seq.NumFrames();
+  std::ostringstream frames_csv, labels_csv, stats_csv, timings_csv;
+  frames_csv << "frame,timestamp,status,reason\n";
+  labels_csv << "frame,timestamp,kind,u,v,depth_m,segment,map\n";
+  stats_csv << "frame,map,keyframes,point_landmarks,plane_landmarks\n";
+  timings_csv << "frame";
+  for (const std::string& s : Pipeline::StageNames()) timings_csv << "," << s;
+  timings_csv << ",total\n";
+  std::vector<StampedPose> camera;
+  std::map<MapId, std::vector<StampedPose>> objects;
+  RunSummary sum;
+  Progress progress("run", n, ro.progress);
+  for (int i = 0; i < n; ++i) {
+    const double ts = seq.frame(i).timestamp;
+    Timer t_frame;
+    FrameOutput out;
+    double load_ms = 0.0;
+    try {
+      Timer t_load;
+      const RgbdFrame rgbd = seq.Load(i);
+      load_ms = t_load.ElapsedMs();
+      out = pipe.ProcessFrame(i, ts, rgbd.rgb, rgbd.depth);
+    } catch (const Error& e) {
+      // An unreadable frame or one of the wrong size: recorded, the run goes on.
+      LogWarn("frame ", i, ": ", e.what());
+      out = pipe.SkipFrame(i, ts, std::string("unreadable input: ") + e.what());
+    }
+    const std::string tss = FormatTimestamp(ts);
+    std::string reason = out.reason;
+    for (char& c : reason) {
+      if (c == '\n' || c == '\r') c = ' ';
+    }
+    frames_csv << i << "," << tss << "," << out.status << "," << reason << "\n";
+    sum.ok += out.status == "ok";
+    sum.lost += out.status == "lost";
+    sum.skipped += out.status == "skipped";
+    if (out.world_from_camera) camera.push_back({ts, *out.world_from_camera});
+    for (const auto& [m, pose] : out.camera_from_objectmap) objects[m].push_back({ts, pose});
+    for (const LabelRow& l : out.labels) {
+      labels_csv << i << "," << tss << "," << (l.has_depth ? "point3d" : "point2d") << ","
+                 << Num(l.u) << "," << Num(l.v) << "," << Num(l.depth_m) << "," << l.segment << ","
+                 << l.map << "\n";
+    }
+    if (!out.label_image.empty()) {
+      char name[32];
+      std::snprintf(name, sizeof name, "%06d.png", i);
+      JR_CHECK(cv::imwrite((dir / "labels" / name).string(), out.label_image),
+               "cannot write " + (dir / "labels" / name).string());
+    }
+    for (const auto& [m, s] : out.stats) {
+      stats_csv << i << "," << m << "," << s.keyframes << "," << s.point_landmarks << ","
+                << s.plane_landmarks << "\n";
+    }
+    timings_csv << i;
+    for (const auto& [name, t] : out.timings_ms) timings_csv << "," << Ms(t);
+    timings_csv << "," << Ms(t_frame.ElapsedMs() - load_ms) << "\n";
+    for (const std::string& e : out.events) {
+      sum.events.push_back(e);
+      if (ro.progress) LogInfo(e);
+    }
+    progress.Update(i + 1);
+  }
+  progress.Finish();
+  for (const std::string& e : pipe.Finish()) {
+    if (ro.progress) LogInfo(e);
+  }
+
+  WriteFileAtomic(dir / "frames.csv", frames_csv.str());
+  WriteFileAtomic(dir / "camera.txt",
+                  FormatTumTrajectory(camera, "world_from_camera (static map 0, online)"));
+  for (const auto& [m, traj] : objects) {
+    if (m == 0) continue;
+    WriteFileAtomic(dir / "objects" / (std::to_string(m) + ".txt"),
+                    FormatTumTrajectory(traj, "camera_from_objectmap of map " + std::to_string(m)));
+  }
+  WriteFileAtomic(dir / "labels.csv", labels_csv.str());
+  WriteFileAtomic(dir / "map_stats.csv", stats_csv.str());
+  WriteFileAtomic(dir / "timings.csv", timings_csv.str());
+
+  std::ostringstream landmarks;
+  landmarks << "map,landmark,kind,first_frame,u,v\n";
+  for (const Map& map : pipe.maps()) {
+    std::vector<StampedPose> kfs;
+    for (const Keyframe& kf : map.keyframes()) kfs.push_back({kf.timestamp, kf.map_from_camera});
+    WriteFileAtomic(dir / "keyframes" / (std::to_string(map.id()) + ".txt"),
+                    FormatTumTrajectory(kfs, "map_from_camera of map " + std::to_string(map.id()) +
+                                                 " (after bundle adjustment)"));
+    Mesh cloud;
+    for (const auto& [id, p] : map.points()) {
+      landmarks << map.id() << "," << id << ",point," << p.first_frame << "," << Num(p.u) << ","
+                << Num(p.v) << "\n";
+      cloud.vertices.push_back(p.p_in_map.cast<float>());
+    }
+    for (const auto& [id, p] : map.planes()) {
+      landmarks << map.id() << "," << id << ",plane," << p.first_frame << "," << Num(p.u) << ","
+                << Num(p.v) << "\n";
+    }
+    WritePly(dir / "maps" / (std::to_string(map.id()) + ".ply"), cloud);
+  }
+  WriteFileAtomic(dir / "landmarks.csv", landmarks.str());
+
+  sum.frames = n;
+  sum.maps = static_cast<int>(pipe.maps().size());
+  sum.wall_time_s = wall.ElapsedMs() / 1000.0;
+  sum.peak_rss_mb = PeakRssMb();
+  WriteFileAtomic(dir / "runtime.json", DumpJson(Json{{"peak_rss_mb", sum.peak_rss_mb},
+                                                      {"wall_time_s", sum.wall_time_s}}));
+  staged.Commit();
+  return sum;
+}
+
+}  // namespace jr
