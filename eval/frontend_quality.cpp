@@ -191,6 +191,16 @@ FrameQuality ScoreFrame(const FrameFeatures& features, const cv::Mat& clean_dept
       }
     }
     s.match_fraction = votes ? static_cast<double>(best_votes) / votes : 0.0;
+    int second_votes = 0;
+    for (const auto& [f, n] : face_votes[k]) {
+      if (f < 0) {
+        s.no_face_fraction = votes ? static_cast<double>(n) / votes : 0.0;
+      } else if (f != best_face && n > second_votes) {
+        second_votes = n;
+        s.second_name = true_planes[static_cast<size_t>(f)].name;
+        s.second_fraction = static_cast<double>(n) / votes;
+      }
+    }
     if (best_face >= 0 && s.match_fraction >= options.min_match_fraction) {
       const TruePlane& tp = true_planes[static_cast<size_t>(best_face)];
       s.true_plane = best_face;
@@ -430,6 +440,9 @@ Json ToJson(const SequenceQuality& q) {
                         {"gt_id", p.gt_id},
                         {"true_plane", p.true_name},
                         {"match_fraction", p.match_fraction},
+                        {"second_face", p.second_name},
+                        {"second_fraction", p.second_fraction},
+                        {"no_face_fraction", p.no_face_fraction},
                         {"normal_error_deg", p.normal_error_deg},
                         {"offset_error_m", p.offset_error_m},
                         {"centroid_error_m", p.centroid_error_m}});

@@ -63,6 +63,9 @@ struct PlaneScore {
   int true_plane = -1;          // index into the frame's TruePlanesInCamera, -1: no face matched
   double match_fraction = 0.0;  // share of the inlier pixels on that face
   std::string true_name;
+  // Where the other inlier pixels lie (diagnostics): the runner-up face and no face at all.
+  std::string second_name;
+  double second_fraction = 0.0, no_face_fraction = 0.0;
   double normal_error_deg = 0.0;
   double offset_error_m = 0.0;    // |d - d_true|
   double centroid_error_m = 0.0;  // distance of the plane's centroid to the true plane

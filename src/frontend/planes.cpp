@@ -159,6 +159,36 @@ void Dedupe(std::vector<int>& v) {
   v.erase(std::unique(v.begin(), v.end()), v.end());
 }
 
+// Per plane label: moments of its pixels' points, the expected noise scatter sum of
+// sigma_Z^2 r r^T (upper triangle; r = (rx, ry, 1), the direction along which a pixel's depth
+// noise moves its point) when `scatter`, and the sum of sigma_Z^2 when `sigma2`.
+void AccumulateLabels(const std::vector<int>& labels, const std::vector<float>& zbuf,
+                      const std::vector<float>& ray_x, const std::vector<float>& ray_y, int w,
+                      int h, bool with_scatter, std::vector<Moments>* moments,
+                      std::vector<Eigen::Matrix3d>* scatter, std::vector<double>* sigma2) {
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      const int k = labels[i];
+      if (k < 0) continue;
+      const size_t sk = static_cast<size_t>(k);
+      (*moments)[sk].Add(ray_x[u] * zbuf[i], ray_y[v] * zbuf[i], zbuf[i]);
+      const double sz = DepthSigma(zbuf[i]), s2 = sz * sz;
+      if (sigma2) (*sigma2)[sk] += s2;
+      if (with_scatter && scatter) {
+        const double rx = ray_x[u], ry = ray_y[v];
+        Eigen::Matrix3d& ns = (*scatter)[sk];
+        ns(0, 0) += s2 * rx * rx;
+        ns(0, 1) += s2 * rx * ry;
+        ns(0, 2) += s2 * rx;
+        ns(1, 1) += s2 * ry * ry;
+        ns(1, 2) += s2 * ry;
+        ns(2, 2) += s2;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void PlaneOptions::Check() const {
@@ -415,46 +445,79 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         }
       }
     }
-    // Grow from the cores: a pixel may be taken over by a plane it is closer to.
+    // Grow from the cores: a pixel may be taken over by a plane it is closer to. Two passes:
+    // the first with the merge-level fits, the second with the fits of the first pass's pixels.
+    // Core pixels are not exempt: a block straddling a crease can pass the merge threshold (its
+    // eps) with a few rows of the adjacent face, and on a narrow plane (a table edge, a leg)
+    // those rows tilt the normal by degrees; they go to the adjacent plane when it is closer, and
+    // pixels further than refine_k_sigma sigma_Z from their plane are released.
     std::vector<float>& best = ws.best;
     best.assign(static_cast<size_t>(w) * h, 1e30f);
     std::vector<int>& queue = ws.queue;
-    queue.clear();
-    for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        const size_t i = static_cast<size_t>(v) * w + u;
-        if (labels[i] < 0) continue;
-        best[i] = 0.f;
-        const bool border =
-            (u > 0 && labels[i - 1] != labels[i]) || (u + 1 < w && labels[i + 1] != labels[i]) ||
-            (v > 0 && labels[i - w] != labels[i]) || (v + 1 < h && labels[i + w] != labels[i]);
-        if (border) queue.push_back(static_cast<int>(i));
+    const float k_sigma0 = static_cast<float>(options.refine_k_sigma);
+    auto distance = [&](const PlaneFit& f, size_t i) {
+      const int u = static_cast<int>(i % static_cast<size_t>(w)),
+                v = static_cast<int>(i / static_cast<size_t>(w));
+      const float z = zbuf[i];
+      return std::fabs(static_cast<float>(f.normal.x()) * ray_x[static_cast<size_t>(u)] * z +
+                       static_cast<float>(f.normal.y()) * ray_y[static_cast<size_t>(v)] * z +
+                       static_cast<float>(f.normal.z()) * z + static_cast<float>(f.d));
+    };
+    for (int pass = 0; pass < 2; ++pass) {
+      const float k_sigma = k_sigma0;
+      if (pass == 1) {
+        std::vector<Moments> m1(static_cast<size_t>(num_planes));
+        std::vector<Eigen::Matrix3d> ns1(static_cast<size_t>(num_planes), Eigen::Matrix3d::Zero());
+        AccumulateLabels(labels, zbuf, ray_x, ray_y, w, h, options.debias_noise, &m1, &ns1,
+                         nullptr);
+        for (int k = 0; k < num_planes; ++k) {
+          const size_t sk = static_cast<size_t>(k);
+          if (m1[sk].n < 3) continue;
+          fits[sk] = options.debias_noise ? FitDebiased(m1[sk], ns1[sk]) : Fit(m1[sk]);
+        }
       }
-    }
-    const float k_sigma = static_cast<float>(options.refine_k_sigma);
-    for (size_t head = 0; head < queue.size(); ++head) {
-      const int i = queue[head];
-      const int k = labels[static_cast<size_t>(i)];
-      const PlaneFit& f = fits[static_cast<size_t>(k)];
-      const float zi = zbuf[static_cast<size_t>(i)];
-      const int u = i % w, v = i / w;
-      const int nb[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1,
-                         v + 1 < h ? i + w : -1};
-      for (const int j : nb) {
-        if (j < 0) continue;
-        const size_t sj = static_cast<size_t>(j);
-        if (core[sj] || labels[sj] == k) continue;
-        const float zj = zbuf[sj];
-        if (zj <= 0.f || discontinuous(zi, zj)) continue;
-        const int uj = j % w, vj = j / w;
-        const float dist =
-            std::fabs(static_cast<float>(f.normal.x()) * ray_x[static_cast<size_t>(uj)] * zj +
-                      static_cast<float>(f.normal.y()) * ray_y[static_cast<size_t>(vj)] * zj +
-                      static_cast<float>(f.normal.z()) * zj + static_cast<float>(f.d));
-        if (dist > k_sigma * static_cast<float>(DepthSigma(zj)) || dist >= best[sj]) continue;
-        best[sj] = dist;
-        labels[sj] = k;
-        queue.push_back(j);
+      queue.clear();
+      for (size_t i = 0; i < labels.size(); ++i) {
+        if (labels[i] < 0) continue;
+        const float dist = distance(fits[static_cast<size_t>(labels[i])], i);
+        if (dist > k_sigma * static_cast<float>(DepthSigma(zbuf[i]))) {
+          labels[i] = -1;
+          best[i] = 1e30f;
+          continue;
+        }
+        best[i] = dist;
+      }
+      for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u) {
+          const size_t i = static_cast<size_t>(v) * w + u;
+          if (labels[i] < 0) continue;
+          const bool border =
+              (u > 0 && labels[i - 1] != labels[i]) || (u + 1 < w && labels[i + 1] != labels[i]) ||
+              (v > 0 && labels[i - w] != labels[i]) || (v + 1 < h && labels[i + w] != labels[i]);
+          if (border) queue.push_back(static_cast<int>(i));
+        }
+      }
+      for (size_t head = 0; head < queue.size(); ++head) {
+        const int i = queue[head];
+        const int k = labels[static_cast<size_t>(i)];
+        if (k < 0) continue;
+        const PlaneFit& f = fits[static_cast<size_t>(k)];
+        const float zi = zbuf[static_cast<size_t>(i)];
+        const int u = i % w, v = i / w;
+        const int nb[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1,
+                           v + 1 < h ? i + w : -1};
+        for (const int j : nb) {
+          if (j < 0) continue;
+          const size_t sj = static_cast<size_t>(j);
+          if (labels[sj] == k) continue;
+          const float zj = zbuf[sj];
+          if (zj <= 0.f || discontinuous(zi, zj)) continue;
+          const float dist = distance(f, sj);
+          if (dist > k_sigma * static_cast<float>(DepthSigma(zj)) || dist >= best[sj]) continue;
+          best[sj] = dist;
+          labels[sj] = k;
+          queue.push_back(j);
+        }
       }
     }
   }
@@ -466,26 +529,8 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   // along which each pixel's depth noise moves its point.
   std::vector<Eigen::Matrix3d> noise_scatter(static_cast<size_t>(num_planes),
                                              Eigen::Matrix3d::Zero());
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      const int k = labels[i];
-      if (k < 0) continue;
-      moments[static_cast<size_t>(k)].Add(ray_x[u] * zbuf[i], ray_y[v] * zbuf[i], zbuf[i]);
-      const double sz = DepthSigma(zbuf[i]);
-      sigma2_sum[static_cast<size_t>(k)] += sz * sz;
-      if (options.debias_noise) {
-        const double rx = ray_x[u], ry = ray_y[v], s2 = sz * sz;
-        Eigen::Matrix3d& ns = noise_scatter[static_cast<size_t>(k)];
-        ns(0, 0) += s2 * rx * rx;
-        ns(0, 1) += s2 * rx * ry;
-        ns(0, 2) += s2 * rx;
-        ns(1, 1) += s2 * ry * ry;
-        ns(1, 2) += s2 * ry;
-        ns(2, 2) += s2;
-      }
-    }
-  }
+  AccumulateLabels(labels, zbuf, ray_x, ray_y, w, h, options.debias_noise, &moments, &noise_scatter,
+                   &sigma2_sum);
   std::vector<int> order;
   std::vector<PlaneFit> final_fits(static_cast<size_t>(num_planes));
   for (int k = 0; k < num_planes; ++k) {

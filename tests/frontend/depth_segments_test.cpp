@@ -63,11 +63,23 @@ TEST(DepthSegments, PlanePixelsAreExcludedAndSmallPiecesDropped) {
   const DepthSegmentResult r = ExtractDepthSegments(f.depth, planes.labels, o);
   EXPECT_EQ(cv::countNonZero((r.labels >= 0) & (planes.labels >= 0)), 0);
   for (int c : r.pixel_counts) EXPECT_GE(c, o.min_pixels);
-  // The sphere is not planar at 1.8 m: most of it is covered by pure depth segments.
+  // The sphere is not planar at 1.8 m: what the plane facets leave of it is in pure depth
+  // segments, so planes + depth segments together cover nearly all of it with pure regions.
   cv::Mat mask16;
   f.instance.convertTo(mask16, CV_16U);
-  const auto ann = eval::AnnotateLabels(r.labels, static_cast<int>(r.pixel_counts.size()), mask16);
-  EXPECT_GE(eval::PureCoverage(r.labels, ann, mask16, 4, 0.9), 0.3);  // the rest: pure plane facets
+  const int np = static_cast<int>(planes.planes.size());
+  cv::Mat both = planes.labels.clone();  // planes 0..np-1, then depth segments
+  for (int v = 0; v < both.rows; ++v) {
+    for (int u = 0; u < both.cols; ++u) {
+      if (r.labels.at<int>(v, u) >= 0) both.at<int>(v, u) = np + r.labels.at<int>(v, u);
+    }
+  }
+  const int n = np + static_cast<int>(r.pixel_counts.size());
+  const auto ann = eval::AnnotateLabels(both, n, mask16);
+  EXPECT_GE(eval::PureCoverage(both, ann, mask16, 4, 0.9), 0.8);
+  const auto ann_depth =
+      eval::AnnotateLabels(r.labels, static_cast<int>(r.pixel_counts.size()), mask16);
+  EXPECT_GT(eval::PureCoverage(r.labels, ann_depth, mask16, 4, 0.9), 0.0);
   o.min_pixels = 1000000;
   EXPECT_TRUE(ExtractDepthSegments(f.depth, planes.labels, o).pixel_counts.empty());
 }
