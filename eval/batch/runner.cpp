@@ -130,6 +130,49 @@ fs::path RenderCached(const SequenceSpec& s, const BatchOptions& o, const fs::pa
   return dir;
 }
 
+// The sequence checksum reads every image (about 2 s for 60 frames at 640x480 here), so it is
+// cached under CACHE/checksums/, keyed by the folder and validated by the size and mtime of every
+// file it covers: a second batch over the same sequence pays only for the stat calls.
+std::string CachedChecksum(const fs::path& dir, const fs::path& cache_dir) {
+  const Sequence seq = Sequence::Open(dir);
+  Hasher sig;
+  auto add = [&](const fs::path& p) {
+    std::error_code ec;
+    const auto size = fs::file_size(p, ec);
+    const auto mtime = fs::last_write_time(p, ec).time_since_epoch().count();
+    sig.Update(p.string() + "|" + std::to_string(ec ? -1 : static_cast<long long>(size)) + "|" +
+               std::to_string(mtime) + "\n");
+  };
+  for (const char* f : {"sequence.json", "rgb.txt", "depth.txt"}) add(dir / f);
+  for (const auto& fe : seq.frames()) {
+    add(dir / fe.rgb_path);
+    add(dir / fe.depth_path);
+  }
+  const fs::path entry =
+      cache_dir / "checksums" / (HashHex(fs::absolute(dir).lexically_normal().string()) + ".json");
+  std::error_code ec;
+  if (fs::exists(entry, ec)) {
+    try {
+      const Json j = LoadJsonFile(entry);
+      if (j.value("signature", std::string()) == sig.HexDigest()) {
+        return j.at("checksum").get<std::string>();
+      }
+    } catch (const std::exception&) {
+      // A damaged cache entry is recomputed.
+    }
+  }
+  const std::string checksum = seq.Checksum();
+  fs::create_directories(entry.parent_path(), ec);
+  try {
+    WriteFileAtomic(entry, DumpJson({{"path", fs::absolute(dir).string()},
+                                     {"signature", sig.HexDigest()},
+                                     {"checksum", checksum}}));
+  } catch (const Error& e) {
+    LogWarn("batch: cannot cache the checksum of ", dir.string(), ": ", e.what());
+  }
+  return checksum;
+}
+
 fs::path CacheDirOf(const BatchOptions& o, const Manifest& m) {
   if (!o.cache_dir.empty()) return fs::absolute(o.cache_dir);
   if (!m.cache_dir.empty()) return m.cache_dir;
@@ -310,7 +353,7 @@ BatchPlan PrepareBatchPlan(const BatchOptions& o) {
   std::vector<std::string> checksums;
   for (const auto& s : m.sequences) {
     dirs.push_back(s.is_scene ? RenderCached(s, o, cache) : s.path);
-    checksums.push_back(Sequence::Open(dirs.back()).Checksum());
+    checksums.push_back(CachedChecksum(dirs.back(), cache));
   }
 
   Hasher fp;

@@ -16,6 +16,7 @@
 #include "eval/batch/process.h"
 #include "eval/batch/runner.h"
 #include "io/json.h"
+#include "io/sequence.h"
 #include "support/run_from_gt.h"
 #include "support/test_util.h"
 
@@ -135,6 +136,16 @@ TEST_F(Batch, RunIdsAreDeterministicAndDependOnSequenceConfigAndSeed) {
   EXPECT_NE(c.runs[0].id, a.runs[0].id);
   EXPECT_NE(c.fingerprint, a.fingerprint);
   EXPECT_DOUBLE_EQ(c.runs[0].config["detection"]["outlier_ratio"].get<double>(), 0.6);
+  // The cached checksum follows the sequence's content: a changed depth image changes the id.
+  EXPECT_TRUE(fs::exists(tmp_ / "a" / "cache" / "checksums"));
+  const Sequence seq = Sequence::Open(tmp_ / "seqA");
+  const fs::path depth = tmp_ / "seqA" / seq.frame(7).depth_path;
+  test::WriteFile(depth, test::ReadFile(tmp_ / "seqA" / seq.frame(0).depth_path));
+  fs::last_write_time(depth, fs::last_write_time(depth) + std::chrono::seconds(5));
+  const auto d = batch::PrepareBatchPlan(Options(m, tmp_ / "a"));
+  EXPECT_NE(d.runs[0].sequence_checksum, a.runs[0].sequence_checksum);
+  EXPECT_EQ(d.runs[0].sequence_checksum, seq.Checksum());
+  EXPECT_NE(d.runs[0].id, a.runs[0].id);
 }
 
 TEST_F(Batch, CrashingRunBecomesAFailedRowAndTheOthersComplete) {
