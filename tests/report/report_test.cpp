@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -110,6 +111,11 @@ TEST_F(ReportTest, RunReportReferencesOnlyValidNonBlankImages) {
     ASSERT_FALSE(j["objects"].empty());
     EXPECT_TRUE(j["objects"][0].contains("model_accuracy_m")) << m;
     EXPECT_TRUE(j["objects"][0]["model_accuracy_m"].is_number()) << j["objects"][0].dump();
+  }
+  // scripts/test-report-browser.sh opens this report in headless Chromium.
+  if (const char* keep = std::getenv("JR_REPORT_KEEP_DIR")) {
+    fs::remove_all(keep);
+    fs::copy(out, keep, fs::copy_options::recursive);
   }
   EXPECT_THROW(report::WriteRunReport(run_, out, o), Error);  // exists, no force
   o.force = true;
