@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/strings.h"
+#include "core/timer.h"
 #include "eval/evaluate.h"
 #include "eval/report/common.h"
 #include "eval/report/context.h"
@@ -309,9 +310,19 @@ ReportResult WriteRunReport(const fs::path& run_dir, const fs::path& out_dir,
   if (!ctx.run.landmarks) ctx.missing.push_back("landmarks.csv missing");
   StagedDir staged(out_dir, options.force);
   ctx.out = staged.path();
+  // Stage times go on the page (a report for a 300-frame run must stay well under 20 s).
+  std::vector<std::pair<std::string, double>> stage_ms;
+  Timer timer;
+  auto lap = [&](const char* name) {
+    stage_ms.emplace_back(name, timer.ElapsedMs());
+    timer.Reset();
+  };
   LoadInputs(ctx);
+  lap("inputs and metrics");
   BuildClouds(ctx);
+  lap("map clouds");
   AddModelQuality(ctx);
+  lap("model quality");
   if (ctx.gt && ctx.metrics.is_object() && options.update_run_metrics) {
     try {
       WriteFileAtomic(ctx.run.dir / "metrics.json", DumpJson(ctx.metrics));
@@ -334,11 +345,18 @@ ReportResult WriteRunReport(const fs::path& run_dir, const fs::path& out_dir,
   } catch (const Error& e) {
     ctx.missing.push_back(std::string("renderings: ") + e.what());
   }
+  lap("renderings");
   body += scene;
   std::string overlays;
   RenderOverlays(ctx, &overlays, &res.images);
+  lap("overlays");
   body += overlays;
   Charts(ctx, &body, &res.images);
+  lap("charts");
+  body += "<p class=\"foot\">Report stages (ms):";
+  for (const auto& [name, ms] : stage_ms)
+    body += " " + name + " " + FormatNumber(Json(ms), 4) + ";";
+  body += "</p>\n";
 
   Page page("jointrecon report: " + run_dir.filename().string());
   std::string head = "<p>Run <code>" + HtmlEscape(fs::absolute(run_dir).string()) + "</code>";
