@@ -221,6 +221,7 @@ void Describe(DetectionOptions& o, V& v) {
   v("grow_to_adjacent", o.grow_to_adjacent);
   v("min_adjacent_pixels", o.min_adjacent_pixels);
   v("max_adjacent_static_inliers", o.max_adjacent_static_inliers);
+  v("max_adjacent_size_ratio", o.max_adjacent_size_ratio);
   v("move_static_landmarks", o.move_static_landmarks);
   v("segment_removal_fraction", o.segment_removal_fraction);
   v("max_object_maps", o.max_object_maps);

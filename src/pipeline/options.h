@@ -18,6 +18,7 @@ namespace jr {
 inline FrameRegistrationOptions DefaultObjectFrameRegistration() {
   FrameRegistrationOptions o;
   o.matcher.mutual = true;
+  o.guided_when_predicted = true;  // constant-velocity prediction, descriptors as fallback
   o.ransac.min_inlier_ratio = 0.2;
   o.ransac.min_matches = 8;
   return o;
@@ -61,8 +62,9 @@ struct DetectionOptions {
   // A moving segment's group grows by touching segments (no depth jump over at least
   // min_adjacent_pixels pixel pairs) with at most max_adjacent_static_inliers static inliers.
   bool grow_to_adjacent = true;
-  int min_adjacent_pixels = 20;         // >= 1
-  int max_adjacent_static_inliers = 1;  // >= 0
+  int min_adjacent_pixels = 20;          // >= 1
+  int max_adjacent_static_inliers = 1;   // >= 0
+  double max_adjacent_size_ratio = 1.0;  // neighbour pixels / object pixels so far, > 0
   // Beyond the paper (a): static landmarks the new object's measurements matched, and static
   // keyframe segments mostly made of them, leave the static map.
   bool move_static_landmarks = true;

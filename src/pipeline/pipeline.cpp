@@ -21,7 +21,21 @@ constexpr uint16_t kNoLabel = 65535;
 
 struct MapTrack {
   bool tracked_last = false;  // localised in the previous processed frame
-  Rigid3 last_map_from_camera;
+  bool tracked_before_last = false;
+  Rigid3 last_map_from_camera, before_last_map_from_camera;
+  // Constant-velocity prediction of map_from_camera (the last pose when there is no velocity).
+  std::optional<Rigid3> Predict() const {
+    if (!tracked_last) return std::nullopt;
+    if (!tracked_before_last) return last_map_from_camera;
+    return last_map_from_camera * (before_last_map_from_camera.Inverse() * last_map_from_camera);
+  }
+  void Localised(const Rigid3& map_from_camera) {
+    tracked_before_last = tracked_last;
+    before_last_map_from_camera = last_map_from_camera;
+    tracked_last = true;
+    last_map_from_camera = map_from_camera;
+  }
+  void Lost() { tracked_before_last = tracked_last = false; }
   int keyframes_since_ba = 0;
   std::unique_ptr<AsyncBundleAdjuster> async;
 };
@@ -258,7 +272,7 @@ FrameOutput Pipeline::SkipFrame(int frame, double timestamp, const std::string& 
   out.status = "skipped";
   out.reason = reason;
   for (const Map& m : maps_) out.stats[m.id()] = Stats(m);
-  for (MapTrack& t : impl_->tracks) t.tracked_last = false;
+  for (MapTrack& t : impl_->tracks) t.Lost();
   for (const std::string& s : StageNames()) out.timings_ms.emplace_back(s, 0.0);
   return out;
 }
@@ -351,7 +365,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
   if (f.points.empty() && f.planes.empty()) {
     out.status = "lost";
     out.reason = "no features";
-    for (MapTrack& t : I.tracks) t.tracked_last = false;
+    for (MapTrack& t : I.tracks) t.Lost();
     make_labels();
     finish(out);
     return out;
@@ -409,7 +423,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       maps_[1].created_frame = frame;
       UpdateMap(&maps_[1], ob, o.mapping);
       I.tracks.emplace_back();
-      I.tracks[1].tracked_last = true;
+      I.tracks[1].Localised(Rigid3::Identity());
       out.camera_from_objectmap[1] = Rigid3::Identity();
       out.events.push_back("object map 1 seeded from init.object_mask at frame " +
                            std::to_string(frame));
@@ -450,11 +464,15 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
   std::vector<ObjectRegistration> oregs(maps_.size());
   for (size_t k = 1; k < maps_.size(); ++k) {
     MapTrack& tr = I.tracks[k];
-    const std::optional<Rigid3> pred =
-        tr.tracked_last ? std::optional<Rigid3>(tr.last_map_from_camera) : std::nullopt;
+    const std::optional<Rigid3> pred = tr.Predict();
     const uint64_t s = DeriveSeed(I.seed, static_cast<uint64_t>(frame) * 1024 + 2 * k + 2);
     MatchedRegistration freg = RegisterToMap(f, I.cam, maps_[k], o.mapping.local_keyframes, pred,
                                              o.registration.object_frame, s);
+    if (!freg.reg.success && pred && o.registration.object_frame.guided_when_predicted) {
+      // The prediction may be off (an abrupt motion): match by descriptors instead.
+      freg = RegisterToMap(f, I.cam, maps_[k], o.mapping.local_keyframes, std::nullopt,
+                           o.registration.object_frame, s + 7);
+    }
     const LandmarkSet all = BuildLandmarkSet(maps_[k], 0);
     SegmentRegistrationResult seg = RegisterSegments(f, I.cam, all, o.registration.segment, s + 1);
     oregs[k] = FuseObjectRegistrations(freg.reg, seg, o.registration, o.min_object_inliers);
@@ -493,6 +511,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
   Timer t_det;
   const DetectionOptions& d = o.detection;
   bool detected = false;
+  std::optional<std::map<std::pair<int, int>, int>> adjacency;  // computed when first needed
   if (static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps) {
     std::unordered_map<int, LandmarkId> static_match;  // frame point -> static landmark
     for (const DescriptorMatch& m : sreg.matches) {
@@ -509,6 +528,52 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       std::vector<LandmarkId> matched_landmarks;
       Alignment motion;  // map_from_camera of the segment's own motion
     };
+    // Segments of a tracked object that its registration did not reach (new faces, untextured
+    // parts) touch its claimed segments without a depth jump and hold no static inliers: they
+    // join that object instead of starting a new map (beyond the paper).
+    if (d.grow_to_adjacent && !f.segment_labels.empty()) {
+      std::vector<int> seg_map(f.segments.size(), -1), inliers_of_segment(f.segments.size(), 0);
+      bool any_object = false;
+      for (size_t i = 0; i < f.points.size(); ++i) {
+        const int sg = f.points[i].segment;
+        if (sg < 0) continue;
+        if (cls.point_map[i] > 0) {
+          seg_map[static_cast<size_t>(sg)] = cls.point_map[i];
+          any_object = true;
+        }
+        if (static_inlier.count(static_cast<int>(i))) ++inliers_of_segment[static_cast<size_t>(sg)];
+      }
+      std::map<int, int> object_pixels;  // per object map: pixels of its claimed segments
+      for (size_t sg = 0; sg < f.segments.size(); ++sg) {
+        if (seg_map[sg] > 0) object_pixels[seg_map[sg]] += f.segments[sg].pixel_count;
+      }
+      if (any_object) {
+        if (!adjacency) adjacency = SegmentAdjacency(f.segment_labels, depth);
+        bool grew = true;
+        while (grew) {
+          grew = false;
+          for (const auto& [ab, n] : *adjacency) {
+            if (n < d.min_adjacent_pixels) continue;
+            for (int side = 0; side < 2; ++side) {
+              const int from = side ? ab.second : ab.first, to = side ? ab.first : ab.second;
+              const int m = seg_map[static_cast<size_t>(from)];
+              if (m <= 0 || seg_map[static_cast<size_t>(to)] >= 0 ||
+                  inliers_of_segment[static_cast<size_t>(to)] > d.max_adjacent_static_inliers ||
+                  f.segments[static_cast<size_t>(to)].pixel_count >
+                      d.max_adjacent_size_ratio * object_pixels[m]) {
+                continue;  // a large neighbour is the support (table, floor), not the object
+              }
+              seg_map[static_cast<size_t>(to)] = m;
+              object_pixels[m] += f.segments[static_cast<size_t>(to)].pixel_count;
+              grew = true;
+              const Segment& seg = f.segments[static_cast<size_t>(to)];
+              for (int pt : seg.points) cls.point_map[static_cast<size_t>(pt)] = m;
+              if (seg.plane >= 0) cls.plane_map[static_cast<size_t>(seg.plane)] = m;
+            }
+          }
+        }
+      }
+    }
     std::vector<Candidate> cands;
     for (size_t s = 0; s < f.segments.size(); ++s) {
       const Segment& seg = f.segments[s];
@@ -612,6 +677,12 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
               static_cast<int>(g);
         }
       }
+      std::vector<double> group_pixels(groups.size(), 0.0);
+      for (size_t sg = 0; sg < f.segments.size(); ++sg) {
+        if (group_of_segment[sg] >= 0) {
+          group_pixels[static_cast<size_t>(group_of_segment[sg])] += f.segments[sg].pixel_count;
+        }
+      }
       if (d.grow_to_adjacent && !f.segment_labels.empty()) {
         std::vector<int> inliers_of_segment(f.segments.size(), 0);
         std::vector<bool> claimed_segment(f.segments.size(), false);
@@ -624,22 +695,27 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
             claimed_segment[static_cast<size_t>(f.points[i].segment)] = true;
           }
         }
-        const std::map<std::pair<int, int>, int> adjacency =
-            SegmentAdjacency(f.segment_labels, depth);
+        if (!adjacency) adjacency = SegmentAdjacency(f.segment_labels, depth);
         bool grew = true;
         while (grew) {
           grew = false;
-          for (const auto& [ab, n] : adjacency) {
+          for (const auto& [ab, n] : *adjacency) {
             if (n < d.min_adjacent_pixels) continue;
             for (int side = 0; side < 2; ++side) {
               const int from = side ? ab.second : ab.first, to = side ? ab.first : ab.second;
               const int g = group_of_segment[static_cast<size_t>(from)];
               if (g < 0 || group_of_segment[static_cast<size_t>(to)] >= 0) continue;
+              if (f.segments[static_cast<size_t>(to)].pixel_count >
+                  d.max_adjacent_size_ratio * group_pixels[static_cast<size_t>(g)]) {
+                continue;
+              }
               if (claimed_segment[static_cast<size_t>(to)] ||
                   inliers_of_segment[static_cast<size_t>(to)] > d.max_adjacent_static_inliers) {
                 continue;
               }
               group_of_segment[static_cast<size_t>(to)] = g;
+              group_pixels[static_cast<size_t>(g)] +=
+                  f.segments[static_cast<size_t>(to)].pixel_count;
               grew = true;
             }
           }
@@ -678,8 +754,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         UpdateMap(&maps_.back(), in, o.mapping);
         I.tracks.emplace_back();
         MapTrack& tr = I.tracks.back();
-        tr.tracked_last = true;
-        tr.last_map_from_camera = Rigid3::Identity();
+        tr.Localised(Rigid3::Identity());
         if (o.ba.async()) tr.async = std::make_unique<AsyncBundleAdjuster>(I.cam, o.ba);
         for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = id;
         for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = id;
@@ -762,10 +837,9 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       update(static_cast<MapId>(k), oregs[k].map_from_camera, oregs[k].point_inliers,
              oregs[k].plane_inliers);
       out.camera_from_objectmap[static_cast<MapId>(k)] = oregs[k].map_from_camera.Inverse();
-      tr.tracked_last = true;
-      tr.last_map_from_camera = oregs[k].map_from_camera;
+      tr.Localised(oregs[k].map_from_camera);
     } else {
-      tr.tracked_last = false;
+      tr.Lost();
     }
   }
   ms["map_update"] = t_upd.ElapsedMs();

@@ -1,0 +1,66 @@
+// The run config: defaults of every options struct, strict merging, errors that name the key.
+#include "pipeline/config.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "support/test_util.h"
+
+namespace jr {
+namespace {
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(PipelineConfig, DefaultsRoundTrip) {
+  const Json j = PipelineOptionsToJson(PipelineOptions{});
+  for (const char* key : {"frontend", "registration", "mapping", "detection", "init", "ba"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["ba"]["mode"], "sync");
+  EXPECT_EQ(j["frontend"]["points"]["upsample"], true);
+  EXPECT_EQ(j["registration"]["frame"]["matcher"]["method"], "approximate");
+  const PipelineOptions back = PipelineOptionsFromJson(j, "test");
+  EXPECT_EQ(PipelineOptionsToJson(back), j);
+}
+
+TEST(PipelineConfig, SetOverridesAndConfigFileMergeInOrder) {
+  test::TempDir tmp;
+  test::WriteFile(tmp / "c.json", R"({"ba": {"mode": "off"}, "detection": {"min_matched": 7}})");
+  const ResolvedConfig rc = ResolvePipelineConfig(
+      (tmp / "c.json").string(), {"detection.min_matched=9", "frontend.points.upsample=false"});
+  EXPECT_EQ(rc.options.ba.mode, "off");
+  EXPECT_EQ(rc.options.detection.min_matched, 9);
+  EXPECT_FALSE(rc.options.frontend.points.upsample);
+  EXPECT_EQ(rc.json["detection"]["min_matched"], 9);
+}
+
+TEST(PipelineConfig, UnknownKeysWrongTypesAndBadValuesAreErrors) {
+  EXPECT_NE(
+      ErrorOf([] { ResolvePipelineConfig("", {"detection.no_such_key=1"}); }).find("no_such_key"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf([] { ResolvePipelineConfig("", {"ba.mode=3"}); }), "");
+  EXPECT_NE(ErrorOf([] { ResolvePipelineConfig("", {"ba.mode=sometimes"}); }).find("ba.mode"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              ResolvePipelineConfig("", {"detection.min_outlier_ratio=0"});
+            }).find("min_outlier_ratio"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              ResolvePipelineConfig("", {"registration.frame.matcher.method=\"fast\""});
+            }).find("method"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              ResolvePipelineConfig("/no/such/config.json", {});
+            }).find("/no/such/config.json"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace jr

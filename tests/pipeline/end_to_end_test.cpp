@@ -1,0 +1,160 @@
+// End to end: a shipped scene rendered by `jointrecon render`, the pipeline run through the
+// library (RunPipeline, what `jointrecon run` calls), the run folder scored by `jointrecon eval`.
+// Also: determinism under BA sync, and per-frame bad input that must not stop the run.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "io/json.h"
+#include "io/sequence.h"
+#include "pipeline/config.h"
+#include "pipeline/run.h"
+#include "support/test_util.h"
+
+namespace jr {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Bin() { return (test::BinDir() / "jointrecon").string(); }
+
+void Render(const std::string& scene, int frames, const fs::path& out) {
+  std::string log;
+  const std::string cmd = Bin() + " render " +
+                          (test::SourceDir() / "scenes" / (scene + ".json")).string() + " --out " +
+                          out.string() + " --frames " + std::to_string(frames) + " --force 2>&1";
+  ASSERT_EQ(test::RunCommand(cmd, &log), 0) << log;
+}
+
+RunSummary RunOn(const fs::path& seq, const fs::path& out, std::vector<std::string> sets = {}) {
+  ResolvedConfig rc = ResolvePipelineConfig("", sets);
+  rc.options.vocabulary = (test::SourceDir() / "scenes/vocab/default_k64.vocab").string();
+  RunOptions ro;
+  ro.out_dir = out;
+  ro.overwrite = true;
+  ro.seed = 5;
+  ro.config = rc.json;
+  ro.pipeline = rc.options;
+  ro.progress = false;
+  return RunPipeline(Sequence::Open(seq), ro);
+}
+
+Json Eval(const fs::path& run, const fs::path& seq) {
+  std::string log;
+  EXPECT_EQ(
+      test::RunCommand(Bin() + " eval " + run.string() + " --gt " + seq.string() + " 2>&1", &log),
+      0)
+      << log;
+  return LoadJsonFile(run / "metrics.json");
+}
+
+class EndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    tmp_ = new test::TempDir();
+    Render("static_only", 10, tmp_->path() / "static");
+  }
+  static void TearDownTestSuite() {
+    delete tmp_;
+    tmp_ = nullptr;
+  }
+  static test::TempDir* tmp_;
+};
+test::TempDir* EndToEnd::tmp_ = nullptr;
+
+TEST_F(EndToEnd, StaticOnlyHasNoObjectMapAndSmallAte) {
+  const fs::path seq = tmp_->path() / "static", run = tmp_->path() / "run";
+  const RunSummary s = RunOn(seq, run);
+  EXPECT_EQ(s.frames, 10);
+  EXPECT_EQ(s.ok, 10);
+  EXPECT_EQ(s.maps, 1) << "no object map on a static scene";
+  for (const char* f : {"config.json", "frames.csv", "camera.txt", "keyframes/0.txt", "labels.csv",
+                        "labels/000000.png", "labels/000009.png", "map_stats.csv", "timings.csv",
+                        "landmarks.csv", "maps/0.ply", "runtime.json"}) {
+    EXPECT_TRUE(fs::exists(run / f)) << f;
+  }
+  const Json cfg = LoadJsonFile(run / "config.json");
+  EXPECT_EQ(cfg["seed"], 5);
+  EXPECT_EQ(cfg["sequence"]["checksum"], Sequence::Open(seq).Checksum());
+  EXPECT_EQ(cfg["ba"]["mode"], "sync");
+  const Json m = Eval(run, seq);
+  EXPECT_LT(m["camera"]["ate_rmse_m"].get<double>(), 0.01);
+  EXPECT_GE(m["camera"]["coverage"].get<double>(), 1.0);
+  EXPECT_EQ(m["maps"].size(), 1u);
+  EXPECT_LT(m["maps"][0]["contamination"].get<double>(), 0.01);
+}
+
+TEST_F(EndToEnd, SyncRunsAreByteIdenticalExceptTimings) {
+  const fs::path seq = tmp_->path() / "static";
+  const fs::path a = tmp_->path() / "det_a", b = tmp_->path() / "det_b";
+  RunOn(seq, a, {"ba.mode=sync"});
+  RunOn(seq, b, {"ba.mode=sync"});
+  int compared = 0;
+  for (const auto& e : fs::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = fs::relative(e.path(), a);
+    if (rel == "timings.csv" || rel == "runtime.json") continue;
+    ASSERT_TRUE(fs::exists(b / rel)) << rel;
+    EXPECT_EQ(test::ReadFile(e.path()), test::ReadFile(b / rel)) << rel;
+    ++compared;
+  }
+  EXPECT_GT(compared, 15);
+}
+
+TEST_F(EndToEnd, BadFramesAreRecordedAndTheRunGoesOn) {
+  const fs::path src = tmp_->path() / "static", seq = tmp_->path() / "broken";
+  fs::copy(src, seq, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+  const Sequence s = Sequence::Open(seq);
+  test::WriteFile(seq / s.frame(3).rgb_path, "not a png");  // unreadable
+  cv::imwrite((seq / s.frame(5).depth_path).string(),
+              cv::Mat(10, 10, CV_16UC1, cv::Scalar(5000)));  // wrong size
+  cv::imwrite((seq / s.frame(7).rgb_path).string(),
+              cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0)));
+  cv::imwrite((seq / s.frame(7).depth_path).string(),
+              cv::Mat(480, 640, CV_16UC1, cv::Scalar(0)));  // no features
+  const fs::path run = tmp_->path() / "broken_run";
+  const RunSummary sum = RunOn(seq, run);
+  EXPECT_EQ(sum.frames, 10);
+  EXPECT_EQ(sum.skipped, 2);
+  EXPECT_EQ(sum.lost, 1);
+  EXPECT_EQ(sum.ok, 7);
+  const std::string frames = test::ReadFile(run / "frames.csv");
+  EXPECT_NE(frames.find("3,0.100000,skipped,"), std::string::npos) << frames;
+  EXPECT_NE(frames.find("7,0.233333,lost,no features"), std::string::npos) << frames;
+}
+
+TEST(EndToEndErrors, MissingSequenceIsAClearError) {
+  try {
+    Sequence::Open("/no/such/sequence");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/no/such/sequence"), std::string::npos);
+  }
+  std::string log;
+  EXPECT_EQ(test::RunCommand(Bin() + " run /no/such/sequence --out /tmp/jr_never 2>&1", &log), 1)
+      << log;
+}
+
+// The paper's scene 1 over its first 20 frames: the red box moves at frame 15 and must get its
+// own map at once; the static map never loses track.
+TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
+  test::TempDir tmp;
+  Render("paper_scene1_desk_discrete", 20, tmp / "seq");
+  const RunSummary s = RunOn(tmp / "seq", tmp / "run");
+  EXPECT_EQ(s.ok, 20);
+  EXPECT_EQ(s.maps, 2);
+  const Json m = Eval(tmp / "run", tmp / "seq");
+  ASSERT_EQ(m["objects"].size(), 1u);
+  const Json& obj = m["objects"][0];
+  ASSERT_FALSE(obj["map_id"].is_null());
+  EXPECT_LE(obj["detection_latency_frames"].get<int>(), 2);
+  EXPECT_GE(obj["detection_latency_frames"].get<int>(), 0);
+  EXPECT_LT(m["camera"]["ate_rmse_m"].get<double>(), 0.015);
+  EXPECT_LT(obj["ate_rmse_m"].get<double>(), 0.02);
+  EXPECT_GT(obj["f1"].get<double>(), 0.6);
+}
+
+}  // namespace
+}  // namespace jr
