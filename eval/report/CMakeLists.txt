@@ -8,6 +8,3 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/plot_script.inc
      CONTENT "// Generated from scripts/plot.py by eval/report/CMakeLists.txt.\nstatic const char kPlotScript[] = R\"jrplot(@JR_PLOT_SCRIPT@)jrplot\";\n"
      @ONLY)
 target_include_directories(jr_report PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-# The jointrecon executable is defined after eval/ (top-level CMakeLists.txt); link the report
-# into it once it exists, so src/cli/CMakeLists.txt needs no change.
-cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL target_link_libraries jointrecon PRIVATE jr_report)

@@ -24,7 +24,7 @@ ${_decls}}  // namespace jr::cli
 add_executable(jointrecon ${_cli_srcs})
 target_include_directories(jointrecon PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}
                            ${CMAKE_CURRENT_BINARY_DIR}/generated)
-foreach(m core geometry io scene render frontend registration mapping pipeline eval)
+foreach(m core geometry io scene render frontend registration mapping pipeline eval batch report)
   if(TARGET jr_${m})
     target_link_libraries(jointrecon PRIVATE jr_${m})
   endif()
