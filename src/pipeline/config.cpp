@@ -195,6 +195,7 @@ void Describe(RegistrationConfig& o, V& v) {
   v("frame", o.frame);
   v("object_frame", o.object_frame);
   v("segment", o.segment);
+  v("static_guided_fallback", o.static_guided_fallback);
   v("fuse_max_translation_m", o.fuse_max_translation_m);
   v("fuse_max_rotation_deg", o.fuse_max_rotation_deg);
 }
@@ -222,6 +223,8 @@ void Describe(DetectionOptions& o, V& v) {
   v("min_adjacent_pixels", o.min_adjacent_pixels);
   v("max_adjacent_static_inliers", o.max_adjacent_static_inliers);
   v("max_adjacent_size_ratio", o.max_adjacent_size_ratio);
+  v("vacated_check_min_shift_m", o.vacated_check_min_shift_m);
+  v("max_still_occupied", o.max_still_occupied);
   v("move_static_landmarks", o.move_static_landmarks);
   v("segment_removal_fraction", o.segment_removal_fraction);
   v("max_object_maps", o.max_object_maps);

@@ -20,6 +20,9 @@ void DetectionOptions::Check() const {
   JR_CHECK(evidence_frames >= 1, "detection.evidence_frames must be >= 1");
   JR_CHECK(motion_consistency_m > 0, "detection.motion_consistency_m must be > 0");
   JR_CHECK(min_adjacent_pixels >= 1, "detection.min_adjacent_pixels must be >= 1");
+  JR_CHECK(vacated_check_min_shift_m > 0, "detection.vacated_check_min_shift_m must be > 0");
+  JR_CHECK(max_still_occupied >= 0 && max_still_occupied <= 1,
+           "detection.max_still_occupied must be in [0, 1]");
   JR_CHECK(max_adjacent_size_ratio > 0, "detection.max_adjacent_size_ratio must be > 0");
   JR_CHECK(max_adjacent_static_inliers >= 0, "detection.max_adjacent_static_inliers must be >= 0");
   JR_CHECK(min_group_points >= 3, "detection.min_group_points must be >= 3");

@@ -23,6 +23,15 @@ inline FrameRegistrationOptions DefaultObjectFrameRegistration() {
   o.ransac.min_matches = 8;
   return o;
 }
+// Static map: the paper's 0.4 inlier ratio loses track on fast pans over new surfaces (chance
+// matches of the new surfaces sink the ratio while the pose is right); an absolute inlier count
+// keeps the acceptance test strict.
+inline FrameRegistrationOptions DefaultStaticFrameRegistration() {
+  FrameRegistrationOptions o;
+  o.ransac.min_inlier_ratio = 0.2;
+  o.ransac.min_inliers = 30;
+  return o;
+}
 inline SegmentRegistrationOptions DefaultObjectSegmentRegistration() {
   SegmentRegistrationOptions o;
   o.segment_ransac.min_matches = 6;
@@ -32,12 +41,16 @@ inline SegmentRegistrationOptions DefaultObjectSegmentRegistration() {
 }
 
 struct RegistrationConfig {
-  FrameRegistrationOptions frame;  // frame-based registration to the static map (eq. 1-2)
+  // Frame-based registration to the static map (eq. 1-2).
+  FrameRegistrationOptions frame = DefaultStaticFrameRegistration();
   FrameRegistrationOptions object_frame = DefaultObjectFrameRegistration();  // ... to object maps
   // Segment-based registration to every object map (eq. 3-4).
   SegmentRegistrationOptions segment = DefaultObjectSegmentRegistration();
   // Segment-based and frame-based poses of one object map "agree" (their inliers are fused)
   // within these bounds; otherwise the segment-based registration alone counts (paper).
+  // Static map: when unguided matching fails, match by projection under the constant-velocity
+  // prediction before relocalising over every keyframe.
+  bool static_guided_fallback = true;
   double fuse_max_translation_m = 0.02;  // > 0
   double fuse_max_rotation_deg = 2.0;    // > 0
   void Check() const;
@@ -62,9 +75,14 @@ struct DetectionOptions {
   // A moving segment's group grows by touching segments (no depth jump over at least
   // min_adjacent_pixels pixel pairs) with at most max_adjacent_static_inliers static inliers.
   bool grow_to_adjacent = true;
-  int min_adjacent_pixels = 20;          // >= 1
-  int max_adjacent_static_inliers = 1;   // >= 0
-  double max_adjacent_size_ratio = 1.0;  // neighbour pixels / object pixels so far, > 0
+  int min_adjacent_pixels = 20;         // >= 1
+  int max_adjacent_static_inliers = 1;  // >= 0
+  // Repeated texture: a candidate whose apparent motion exceeds vacated_check_min_shift_m while
+  // more than max_still_occupied of its landmarks' old places still show their surface is
+  // rejected (consistent wrong matches, not motion).
+  double vacated_check_min_shift_m = 0.05;  // m, > 0
+  double max_still_occupied = 0.6;          // [0, 1]
+  double max_adjacent_size_ratio = 1.0;     // neighbour pixels / object pixels so far, > 0
   // Beyond the paper (a): static landmarks the new object's measurements matched, and static
   // keyframe segments mostly made of them, leave the static map.
   bool move_static_landmarks = true;

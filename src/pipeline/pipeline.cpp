@@ -416,7 +416,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
     maps_[0].created_frame = frame;
     UpdateMap(&maps_[0], st, o.mapping);
     I.tracks.emplace_back();
-    I.tracks[0].tracked_last = true;
+    I.tracks[0].Localised(Rigid3::Identity());
     out.world_from_camera = Rigid3::Identity();
     if (!ob.points.empty() || !ob.planes.empty()) {
       maps_.emplace_back(1);
@@ -441,17 +441,29 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
   // --- Frame-based registration to the static map (last N keyframes; all when lost). ---
   Timer t_static;
   MapTrack& st_track = I.tracks[0];
-  const std::optional<Rigid3> st_pred =
-      st_track.tracked_last ? std::optional<Rigid3>(st_track.last_map_from_camera) : std::nullopt;
-  MatchedRegistration sreg = RegisterToMap(
-      f, I.cam, maps_[0], st_track.tracked_last ? o.mapping.local_keyframes : 0, st_pred,
-      o.registration.frame, DeriveSeed(I.seed, static_cast<uint64_t>(frame) * 1024));
+  // Unguided descriptor matching first: detection needs the matches of moved points to their
+  // old landmarks, which matching by projection would not find.
+  const std::optional<Rigid3> st_pred = st_track.Predict();
+  const uint64_t st_seed = DeriveSeed(I.seed, static_cast<uint64_t>(frame) * 1024);
+  FrameRegistrationOptions unguided = o.registration.frame;
+  unguided.guided_when_predicted = false;
+  MatchedRegistration sreg =
+      RegisterToMap(f, I.cam, maps_[0], st_track.tracked_last ? o.mapping.local_keyframes : 0,
+                    st_pred, unguided, st_seed);
+  const MatchedRegistration first_static = sreg;
+  if (!sreg.reg.success && st_pred && o.registration.static_guided_fallback) {
+    // Views of mostly new surfaces give many chance descriptor matches and a low inlier ratio;
+    // matching by projection under the constant-velocity prediction does not.
+    FrameRegistrationOptions guided = o.registration.frame;
+    guided.guided_when_predicted = true;
+    sreg =
+        RegisterToMap(f, I.cam, maps_[0], o.mapping.local_keyframes, st_pred, guided, st_seed + 1);
+  }
   if (!sreg.reg.success && st_track.tracked_last) {
     // Relocalise over every keyframe before declaring the frame lost.
-    sreg = RegisterToMap(f, I.cam, maps_[0], 0, std::nullopt, o.registration.frame,
-                         DeriveSeed(I.seed, static_cast<uint64_t>(frame) * 1024 + 1));
+    sreg = RegisterToMap(f, I.cam, maps_[0], 0, std::nullopt, unguided, st_seed + 2);
   }
-  const bool static_ok = sreg.reg.success;
+  bool static_ok = sreg.reg.success;
   std::unordered_set<int> static_outlier;
   if (static_ok) {
     for (const DescriptorMatch& m : sreg.matches) static_outlier.insert(m.query);
@@ -505,6 +517,42 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
     claims.push_back(std::move(c));
   }
   cls = ClassifyMeasurements(f, static_ok, claims);
+  if (!static_ok && !first_static.matches.empty()) {
+    // Multi-group registration: when an object dominates the view its points match static
+    // landmarks by chance and sink the static inlier ratio; register the static map again with
+    // only the measurements no object map claimed.
+    std::vector<DescriptorMatch> rest;
+    for (const DescriptorMatch& m : first_static.matches) {
+      if (cls.point_map[static_cast<size_t>(m.query)] <= 0) rest.push_back(m);
+    }
+    if (rest.size() < first_static.matches.size()) {
+      const std::vector<IndexPair> plane_pairs =
+          st_pred
+              ? MatchPlanes(f.planes, first_static.set.planes, *st_pred,
+                            o.registration.frame.predicted_planes)
+              : AllPlanePairs(f, first_static.set, o.registration.frame.max_unguided_plane_pairs);
+      std::vector<IndexPair> free_planes;
+      for (const IndexPair& pp : plane_pairs) {
+        if (cls.plane_map[static_cast<size_t>(pp.measurement)] <= 0) free_planes.push_back(pp);
+      }
+      MatchedRegistration again;
+      again.set = first_static.set;
+      again.matches = rest;
+      again.reg = RegisterMatches(f, I.cam, again.set, rest, free_planes,
+                                  o.registration.frame.ransac, st_seed + 3);
+      if (again.reg.success) {
+        sreg = std::move(again);
+        static_ok = true;
+        static_outlier.clear();
+        for (const DescriptorMatch& m : sreg.matches) static_outlier.insert(m.query);
+        for (const auto& m : sreg.reg.point_inliers) static_outlier.erase(m.measurement);
+        cls = ClassifyMeasurements(f, static_ok, claims);
+        out.events.push_back(
+            "static map registered without the object maps' measurements at frame " +
+            std::to_string(frame));
+      }
+    }
+  }
   ms["classification"] = t_cls.ElapsedMs();
 
   // --- Moving-object detection on the measurements no object map claimed. ---
@@ -615,6 +663,36 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       LogDebug("frame ", frame, " segment ", s, ": candidate, ", agree, " of ", c.p_cam.size(),
                " outliers share one motion");
       if (agree < d.min_outliers || agree < 0.5 * static_cast<double>(c.p_cam.size())) continue;
+      // Repeated texture gives consistent wrong matches too, shifted by the texture's period.
+      // A real mover vacated its old place: there the camera now sees another depth. When the
+      // apparent motion is large and most old places still hold their surface, reject.
+      {
+        const Rigid3 camera_from_map = sreg.reg.map_from_camera.Inverse();
+        std::vector<double> shift;
+        int still_there = 0, checked = 0;
+        for (size_t i = 0; i < c.p_cam.size(); ++i) {
+          shift.push_back(
+              (c.motion.b_from_a * c.p_cam[i] - sreg.reg.map_from_camera * c.p_cam[i]).norm());
+          const Eigen::Vector3d q = camera_from_map * c.p_map[i];
+          if (q.z() < 0.1) continue;
+          const Eigen::Vector2d uv = I.cam.Project(q);
+          if (!I.cam.InImage(uv.x(), uv.y()) || depth.empty()) continue;
+          const float z = depth.at<float>(static_cast<int>(std::lround(uv.y())),
+                                          static_cast<int>(std::lround(uv.x())));
+          if (!(z > 0)) continue;
+          ++checked;
+          still_there += std::abs(z - q.z()) < std::max(0.01, 3.0 * DepthSigma(q.z()));
+        }
+        std::nth_element(shift.begin(), shift.begin() + static_cast<long>(shift.size() / 2),
+                         shift.end());
+        const double median_shift = shift.empty() ? 0.0 : shift[shift.size() / 2];
+        LogDebug("frame ", frame, " segment ", s, ": shift ", median_shift, " m, ", still_there,
+                 " of ", checked, " old places still occupied");
+        if (median_shift > d.vacated_check_min_shift_m && checked >= 3 &&
+            still_there > d.max_still_occupied * checked) {
+          continue;
+        }
+      }
       cands.push_back(std::move(c));
     }
     I.evidence = cands.empty() ? 0 : I.evidence + 1;
@@ -824,10 +902,9 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
   if (static_ok) {
     update(0, sreg.reg.map_from_camera, sreg.reg.point_inliers, sreg.reg.plane_inliers);
     out.world_from_camera = sreg.reg.map_from_camera;
-    I.tracks[0].tracked_last = true;  // (not st_track: detection may have grown I.tracks)
-    I.tracks[0].last_map_from_camera = sreg.reg.map_from_camera;
+    I.tracks[0].Localised(sreg.reg.map_from_camera);  // (not st_track: I.tracks may have grown)
   } else {
-    I.tracks[0].tracked_last = false;
+    I.tracks[0].Lost();
     out.status = "lost";
     out.reason = "static registration failed: " + sreg.reg.reason;
   }
