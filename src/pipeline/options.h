@@ -76,7 +76,7 @@ struct DetectionOptions {
   // min_adjacent_pixels pixel pairs) with at most max_adjacent_static_inliers static inliers.
   bool grow_to_adjacent = true;
   int min_adjacent_pixels = 20;         // >= 1
-  int max_adjacent_static_inliers = 1;  // >= 0
+  int max_adjacent_static_inliers = 0;  // >= 0
   // Repeated texture: a candidate whose apparent motion exceeds vacated_check_min_shift_m while
   // more than max_still_occupied of its landmarks' old places still show their surface is
   // rejected (consistent wrong matches, not motion).

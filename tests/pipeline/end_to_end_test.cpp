@@ -103,6 +103,20 @@ TEST_F(EndToEnd, SyncRunsAreByteIdenticalExceptTimings) {
   EXPECT_GT(compared, 15);
 }
 
+// BA async: a worker thread per map adjusts snapshots while tracking goes on; results merge at
+// frame boundaries and each merge is logged as an event.
+TEST_F(EndToEnd, AsyncBundleAdjustmentMergesAndKeepsTracking) {
+  const fs::path seq = tmp_->path() / "static", run = tmp_->path() / "async";
+  const RunSummary s =
+      RunOn(seq, run, {"ba.mode=async", "mapping.keyframes.min_translation_m=0.01"});
+  EXPECT_EQ(s.ok, 10);
+  int merges = 0;
+  for (const std::string& e : s.events) merges += e.rfind("ba merged map 0 at frame", 0) == 0;
+  EXPECT_GE(merges, 1);
+  const Json m = Eval(run, seq);
+  EXPECT_LT(m["camera"]["ate_rmse_m"].get<double>(), 0.01);
+}
+
 TEST_F(EndToEnd, BadFramesAreRecordedAndTheRunGoesOn) {
   const fs::path src = tmp_->path() / "static", seq = tmp_->path() / "broken";
   fs::copy(src, seq, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
