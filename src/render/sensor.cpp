@@ -1,11 +1,36 @@
 #include "render/sensor.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/rng.h"
 #include "geometry/camera.h"
 
 namespace jr {
+namespace {
+
+// Standard normal quantiles at (i + 0.5) / 65536: a colour-noise deviate is one table entry chosen
+// by 16 random bits (four per 64-bit draw), which is exact to far below one 8-bit grey level and
+// about 20x cheaper than a polar-method draw per channel. Depth noise keeps the exact normal draws.
+const std::vector<float>& NormalQuantiles() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(65536);
+    for (size_t i = 0; i < t.size(); ++i) {
+      const double p = (static_cast<double>(i) + 0.5) / 65536.0;
+      double lo = -10, hi = 10;  // bisection on Phi(x) = erfc(-x / sqrt 2) / 2
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+      }
+      t[i] = static_cast<float>(0.5 * (lo + hi));
+    }
+    return t;
+  }();
+  return table;
+}
+
+}  // namespace
 
 SensorImages ApplySensorModel(const RenderedImages& exact, const SensorModel& s, bool noise,
                               uint64_t seed) {
@@ -49,11 +74,22 @@ SensorImages ApplySensorModel(const RenderedImages& exact, const SensorModel& s,
     }
   }
   if (noise && s.color_noise > 0) {
+    const std::vector<float>& q = NormalQuantiles();
+    const float sigma = static_cast<float>(s.color_noise);
+    uint64_t bits = 0;
+    int left = 0;
     for (int y = 0; y < H; ++y) {
       uint8_t* c = out.bgr.ptr<uint8_t>(y);
       for (int i = 0; i < W * 3; ++i) {
-        const double v = c[i] + s.color_noise * rng.Normal();
-        c[i] = static_cast<uint8_t>(std::clamp(std::round(v), 0.0, 255.0));
+        if (left == 0) {
+          bits = rng.NextU64();
+          left = 4;
+        }
+        const float n = q[bits & 0xffff];
+        bits >>= 16;
+        --left;
+        const float v = std::nearbyint(static_cast<float>(c[i]) + sigma * n);
+        c[i] = static_cast<uint8_t>(std::clamp(v, 0.0f, 255.0f));
       }
     }
   }
