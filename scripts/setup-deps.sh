@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Installs jointrecon's build dependencies from Debian packages, idempotently:
 # apt-get runs only when a package is missing. Usage: scripts/setup-deps.sh [--extra]
-#   --extra also installs what the report/browser tests need (python3-matplotlib, chromium).
+#   --extra also installs what the browser test of the report needs (chromium).
 set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config ccache git
       libopencv-dev libeigen3-dev libceres-dev libosmesa6-dev mesa-common-dev
-      libbenchmark-dev libgtest-dev libgmock-dev nlohmann-json3-dev)
+      libbenchmark-dev libgtest-dev libgmock-dev nlohmann-json3-dev python3-matplotlib)
 if [[ "${1:-}" == "--extra" ]]; then
-  pkgs+=(python3-matplotlib python3-numpy chromium)
+  pkgs+=(chromium)
 fi
 missing=()
 for p in "${pkgs[@]}"; do
