@@ -2,7 +2,8 @@
 # The whole test suite, from a fresh Debian 12 machine: installs missing dependencies, configures
 # and builds (Release, -Werror) into build/, runs every GoogleTest through CTest, then the two
 # system tests that need services or a browser: a one-node Slurm cluster running a sharded sweep
-# (scripts/test-slurm.sh) and the HTML report in headless Chromium (scripts/test-report-browser.sh).
+# (scripts/test-slurm.sh) and the HTML report in headless Chromium (scripts/test-report-browser.sh),
+# and last the same CTest suite built with AddressSanitizer + UBSan (scripts/test-asan.sh).
 # Each stage runs under its own timeout. Usage: scripts/test.sh [ctest args...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,4 +19,5 @@ stage build 2400 bash scripts/build.sh
 stage unit-tests 1800 bash -c "cd build && ctest --output-on-failure --timeout 900 -j${JR_TEST_JOBS:-2} $*"
 stage slurm 900 env JR_BIN="$PWD/build/bin/jointrecon" bash scripts/test-slurm.sh
 stage report-browser 600 bash scripts/test-report-browser.sh build
-echo "stages: 4 passed, 0 failed"
+stage asan-ubsan 3000 bash scripts/test-asan.sh
+echo "stages: 5 passed, 0 failed"

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Builds jointrecon with AddressSanitizer + UndefinedBehaviorSanitizer into build-asan/ (no
+# benchmarks) and runs the CTest suite under it; any sanitizer report fails the run
+# (docs/reliability.md). Warnings are not errors here: the main build enforces -Werror, and GCC's
+# instrumentation adds false-positive -Wmaybe-uninitialized/-Wstringop warnings. Usage: scripts/test-asan.sh [ctest args...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup-deps.sh
+launcher=()
+if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+if [[ ! -f build-asan/CMakeCache.txt ]]; then
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJR_SANITIZE=address \
+    -DJR_BUILD_BENCH=OFF "${launcher[@]}"
+fi
+cmake --build build-asan -j"${JR_JOBS:-2}"
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
+export LSAN_OPTIONS="suppressions=$PWD/.ci/lsan.supp:print_suppressions=0"
+cd build-asan
+ctest --output-on-failure --timeout 1200 -j"${JR_TEST_JOBS:-2}" "$@"
