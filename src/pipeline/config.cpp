@@ -196,6 +196,7 @@ void Describe(RegistrationConfig& o, V& v) {
   v("object_frame", o.object_frame);
   v("segment", o.segment);
   v("static_guided_fallback", o.static_guided_fallback);
+  v("segment_based", o.segment_based);
   v("fuse_max_translation_m", o.fuse_max_translation_m);
   v("fuse_max_rotation_deg", o.fuse_max_rotation_deg);
 }

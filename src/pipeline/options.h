@@ -51,6 +51,8 @@ struct RegistrationConfig {
   // Static map: when unguided matching fails, match by projection under the constant-velocity
   // prediction before relocalising over every keyframe.
   bool static_guided_fallback = true;
+  // Segment-based registration to object maps (eq. 3-4); false: frame-based only (an ablation).
+  bool segment_based = true;
   double fuse_max_translation_m = 0.02;  // > 0
   double fuse_max_rotation_deg = 2.0;    // > 0
   void Check() const;

@@ -486,7 +486,11 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
                            o.registration.object_frame, s + 7);
     }
     const LandmarkSet all = BuildLandmarkSet(maps_[k], 0);
-    SegmentRegistrationResult seg = RegisterSegments(f, I.cam, all, o.registration.segment, s + 1);
+    SegmentRegistrationResult seg;
+    seg.registration.reason = "segment-based registration off";
+    if (o.registration.segment_based) {
+      seg = RegisterSegments(f, I.cam, all, o.registration.segment, s + 1);
+    }
     oregs[k] = FuseObjectRegistrations(freg.reg, seg, o.registration, o.min_object_inliers);
     LogDebug("frame ", frame, " object map ", k, ": frame-based ",
              freg.reg.success ? "ok" : freg.reg.reason, " (", freg.reg.num_matched, " matched, ",
