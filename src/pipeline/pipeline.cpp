@@ -269,7 +269,8 @@ FrameOutput Pipeline::SkipFrame(int frame, double timestamp, const std::string& 
   FrameOutput out;
   out.frame = frame;
   out.timestamp = timestamp;
-  out.status = "skipped";
+  // The frame could not be processed (unreadable or malformed input): the tracker lost it.
+  out.status = "lost";
   out.reason = reason;
   for (const Map& m : maps_) out.stats[m.id()] = Stats(m);
   for (MapTrack& t : impl_->tracks) t.Lost();

@@ -56,7 +56,7 @@ class Pipeline {
   ~Pipeline();
 
   FrameOutput ProcessFrame(int frame, double timestamp, const cv::Mat& bgr, const cv::Mat& depth);
-  // A frame that could not be read: recorded as skipped, maps untouched.
+  // A frame that could not be read: recorded as lost with the reason, maps untouched.
   FrameOutput SkipFrame(int frame, double timestamp, const std::string& reason);
   // Waits for asynchronous bundle adjustment, merges it, and runs a final adjustment of every
   // map (sync and async modes). Returns log lines.

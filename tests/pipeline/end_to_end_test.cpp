@@ -131,11 +131,12 @@ TEST_F(EndToEnd, BadFramesAreRecordedAndTheRunGoesOn) {
   const fs::path run = tmp_->path() / "broken_run";
   const RunSummary sum = RunOn(seq, run);
   EXPECT_EQ(sum.frames, 10);
-  EXPECT_EQ(sum.skipped, 2);
-  EXPECT_EQ(sum.lost, 1);
+  EXPECT_EQ(sum.skipped, 0);
+  EXPECT_EQ(sum.lost, 3);
   EXPECT_EQ(sum.ok, 7);
   const std::string frames = test::ReadFile(run / "frames.csv");
-  EXPECT_NE(frames.find("3,0.100000,skipped,"), std::string::npos) << frames;
+  EXPECT_NE(frames.find("3,0.100000,lost,unreadable input: "), std::string::npos) << frames;
+  EXPECT_NE(frames.find("5,0.166667,lost,"), std::string::npos) << frames;
   EXPECT_NE(frames.find("7,0.233333,lost,no features"), std::string::npos) << frames;
 }
 
