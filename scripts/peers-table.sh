@@ -10,8 +10,10 @@
 #   JR_PEERS_FRAMES  render only the first N frames (default: each scene's full length)
 #   JR_PEERS_METHODS space-separated subset of the method names below (default: all)
 #   JR_PEERS_TIMEOUT per run + eval, seconds (default 3600)
-# Renders go to OUT_DIR/../seqs/<scene>-<frames> (reused while the scene file and the renderer
-# binary are unchanged). Results: OUT_DIR/table.md, OUT_DIR/table.json, OUT_DIR/provenance.txt,
+# Renders go to OUT_DIR/../seqs/<scene>-<frames> (reused while the scene file is unchanged; delete
+# the folder when the renderer changed; eval's checksum check keeps runs and sequences paired).
+# Runs of earlier invocations into the same OUT_DIR (e.g. another JR_PEERS_METHODS subset) stay in
+# the table. Results: OUT_DIR/table.md, OUT_DIR/table.json, OUT_DIR/provenance.txt,
 # OUT_DIR/runs/<scene>/<method>/ (run folders with metrics.json), OUT_DIR/logs/.
 # Exit 0 when every run was scored, 1 when any failed (the table marks it), 2 on setup errors.
 set -uo pipefail
@@ -58,6 +60,7 @@ seqroot="$(dirname "$out")/seqs"
 mkdir -p "$seqroot" || exit 2
 t_start=$(date +%s.%N)
 {
+  echo "--- invocation: methods $methods; scenes $scenes"
   echo "commit:  $(git rev-parse HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD -- src eval bench scripts 2>/dev/null || echo ' (dirty tree)')"
   echo "date:    $(date -u +%Y-%m-%dT%H:%M:%SZ)"
   echo "binaries: $jr, $peers"
@@ -66,15 +69,14 @@ t_start=$(date +%s.%N)
   echo "uname -a: $(uname -a)"
   echo "lscpu | head:"
   lscpu | head | sed 's/^/  /'
-} > "$out/provenance.txt"
+} >> "$out/provenance.txt"
 
 # 1. Render every scene (full length unless JR_PEERS_FRAMES), reused while unchanged.
-render_hash=$(sha256sum "$jr" | cut -c1-12)
 declare -A seq
 for s in $scenes; do
   f="scenes/$s.json"
   [ -f "$f" ] || { echo "peers-table: no scene $f" >&2; exit 2; }
-  key="$(cat "$f" | sha256sum | cut -c1-12)-$render_hash-${JR_PEERS_FRAMES:-full}"
+  key="$(sha256sum < "$f" | cut -c1-16)-${JR_PEERS_FRAMES:-full}"
   dir="$seqroot/$s-${JR_PEERS_FRAMES:-full}"
   if [ ! -f "$dir/.peers-rendered" ] || [ "$(cat "$dir/.peers-rendered")" != "$key" ]; then
     echo "[info] peers-table: rendering $s" >&2
@@ -121,12 +123,14 @@ xargs -P "$jobs" -L 1 bash -c 'one_job "$@"' _ < "$jobfile"
 t_end=$(date +%s.%N)
 total=$(awk "BEGIN{printf \"%.1f\", $t_end - $t_start}")
 echo "load at end: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/provenance.txt"
-echo "total wall time: $total s" >> "$out/provenance.txt"
+echo "total wall time: $total s (methods: $methods)" >> "$out/provenance.txt"
 
 # 3. The table.
-/usr/bin/python3 - "$out" "$total" "$methods" "$scenes" <<'PY'
+/usr/bin/python3 - "$out" "$total" "$all_methods" "$scenes" <<'PY'
 import json, os, sys
 out, total, methods, scenes = sys.argv[1], float(sys.argv[2]), sys.argv[3].split(), sys.argv[4].split()
+# Every known method that has a result in OUT_DIR (this invocation's or an earlier one's).
+methods = [m for m in methods if any(os.path.exists(os.path.join(out, "runs", s, m + ".status.json")) for s in scenes)]
 rows, failed = [], 0
 for s in scenes:
     frames = None
