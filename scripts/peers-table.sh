@@ -10,6 +10,9 @@
 #   JR_PEERS_FRAMES  render only the first N frames (default: each scene's full length)
 #   JR_PEERS_METHODS space-separated subset of the method names below (default: all)
 #   JR_PEERS_TIMEOUT per run + eval, seconds (default 3600)
+#   JR_PEERS_TABLE_ONLY=1  only (re)write the table from the runs already in OUT_DIR
+# The peers run with OMP_WAIT_POLICY=PASSIVE unless set (Open3D's OpenMP threads otherwise spin and
+# double its CPU time on a loaded 2-core machine without making it faster).
 # Renders go to OUT_DIR/../seqs/<scene>-<frames> (reused while the scene file is unchanged; delete
 # the folder when the renderer changed; eval's checksum check keeps runs and sequences paired).
 # Runs of earlier invocations into the same OUT_DIR (e.g. another JR_PEERS_METHODS subset) stay in
@@ -89,10 +92,10 @@ for s in $scenes; do
   seq[$s]="$dir"
 done
 
-# 2. One job per (scene, method): run (or peer) + eval, each timed; longest scenes first.
+# 2. One job per (scene, method): run (or peer) + eval, each timed; shortest scenes first.
 jobfile="$out/jobs.txt"
 : > "$jobfile"
-for s in $(for s in $scenes; do echo "$(wc -l < "${seq[$s]}/rgb.txt") $s"; done | sort -rn | cut -d' ' -f2); do
+for s in $(for s in $scenes; do echo "$(wc -l < "${seq[$s]}/rgb.txt") $s"; done | sort -n | cut -d' ' -f2); do
   for m in $methods; do echo "$s $m ${seq[$s]} ${cmd[$m]}" >> "$jobfile"; done
 done
 export jr peers out timeout_s
@@ -106,7 +109,7 @@ one_job() {
   if [ "$kind" = run ]; then
     timeout "$timeout_s" "$jr" run "$sq" --out "$run" --force --quiet "$@" > "$log.run.log" 2>&1
   else
-    timeout "$timeout_s" "$peers" "$sq" --out "$run" --method "$1" --force --quiet > "$log.run.log" 2>&1
+    OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}" timeout "$timeout_s" "$peers" "$sq" --out "$run" --method "$1" --force --quiet > "$log.run.log" 2>&1
   fi
   rc=$?
   t1=$(date +%s.%N)
@@ -119,11 +122,16 @@ one_job() {
   echo "[info] peers-table: $s $m rc=$rc $(awk "BEGIN{printf \"%.3f\", $t1 - $t0}") s" >&2
 }
 export -f one_job
-xargs -P "$jobs" -L 1 bash -c 'one_job "$@"' _ < "$jobfile"
-t_end=$(date +%s.%N)
-total=$(awk "BEGIN{printf \"%.1f\", $t_end - $t_start}")
-echo "load at end: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/provenance.txt"
-echo "total wall time: $total s (methods: $methods)" >> "$out/provenance.txt"
+if [ "${JR_PEERS_TABLE_ONLY:-0}" != 1 ]; then
+  xargs -P "$jobs" -L 1 bash -c 'one_job "$@"' _ < "$jobfile"
+  t_end=$(date +%s.%N)
+  total=$(awk "BEGIN{printf \"%.1f\", $t_end - $t_start}")
+  echo "load at end: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/provenance.txt"
+  echo "total wall time: $total s (methods: $methods)" >> "$out/provenance.txt"
+else
+  total=0
+  echo "--- table rewritten from the runs present (JR_PEERS_TABLE_ONLY), $(date -u +%Y-%m-%dT%H:%M:%SZ)" >> "$out/provenance.txt"
+fi
 
 # 3. The table.
 /usr/bin/python3 - "$out" "$total" "$all_methods" "$scenes" <<'PY'
@@ -131,12 +139,12 @@ import json, os, sys
 out, total, methods, scenes = sys.argv[1], float(sys.argv[2]), sys.argv[3].split(), sys.argv[4].split()
 # Every known method that has a result in OUT_DIR (this invocation's or an earlier one's).
 methods = [m for m in methods if any(os.path.exists(os.path.join(out, "runs", s, m + ".status.json")) for s in scenes)]
-rows, failed = [], 0
+rows, failed, notrun = [], 0, 0
 for s in scenes:
     frames = None
     for m in methods:
         d = os.path.join(out, "runs", s, m)
-        st = json.load(open(d + ".status.json")) if os.path.exists(d + ".status.json") else {"rc": -1, "wall_time_s": None}
+        st = json.load(open(d + ".status.json")) if os.path.exists(d + ".status.json") else {"rc": None, "wall_time_s": None}
         row = {"scene": s, "method": m, "rc": st["rc"], "wall_time_s": st["wall_time_s"]}
         mf = os.path.join(d, "metrics.json")
         if st["rc"] == 0 and os.path.exists(mf):
@@ -155,6 +163,8 @@ for s in scenes:
                 "lost_frames": c.get("lost_frames"),
                 "peak_rss_mb": r.get("peak_rss_mb"),
             })
+        elif st["rc"] is None:
+            notrun += 1
         else:
             failed += 1
         rows.append(row)
@@ -162,6 +172,8 @@ prov = open(os.path.join(out, "provenance.txt")).read()
 json.dump({"provenance": prov, "total_wall_time_s": total, "rows": rows},
           open(os.path.join(out, "table.json"), "w"), indent=1)
 
+def cell(r):
+    return "not run" if r["rc"] is None else f"failed ({r['rc']})"
 def f(v, scale=1.0, nd=2):
     return "—" if v is None else f"{v * scale:.{nd}f}"
 L = ["# Peers side by side: this method, its ablations and four RGB-D odometries", "",
@@ -175,7 +187,7 @@ L += ["## Camera ATE RMSE (cm)", "", "| scene | " + " | ".join(methods) + " |",
 by = {(r["scene"], r["method"]): r for r in rows}
 for s in scenes:
     L.append(f"| {s} | " + " | ".join(f(by[(s, m)].get("ate_rmse_m"), 100) if by[(s, m)]["rc"] == 0
-                                      else f"failed ({by[(s, m)]['rc']})" for m in methods) + " |")
+                                      else cell(by[(s, m)]) for m in methods) + " |")
 L += ["", "## fps (processing)", "", "| scene | " + " | ".join(methods) + " |",
       "|---|" + "---:|" * len(methods)]
 for s in scenes:
@@ -185,13 +197,13 @@ L += ["", "## All numbers", "",
       "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
 for r in rows:
     if r["rc"] != 0:
-        L.append(f"| {r['scene']} | {r['method']} | failed (exit {r['rc']}, see logs/) ||||||||||")
+        L.append(f"| {r['scene']} | {r['method']} | {cell(r)} (see logs/) ||||||||||")
         continue
     L.append(f"| {r['scene']} | {r['method']} | {r['frames']} | {f(r['fps'],1,1)} | {f(r['fps_wall'],1,1)} | "
              f"{f(r['ate_rmse_m'],100)} | {f(r['rpe_trans_rmse_m'],100,3)} | {f(r['rpe_rot_rmse_deg'],1,3)} | "
              f"{f(r['rpe_delta_trans_rmse_m'],100)} | {f(r['coverage'],1,3)} | {r['lost_frames']} | {f(r['peak_rss_mb'],1,0)} |")
-L += ["", f"Total wall time: {total:.0f} s; failed runs: {failed}.", ""]
+L += ["", f"Total wall time of the last invocation: {total:.0f} s; failed runs: {failed}; not run: {notrun}.", ""]
 open(os.path.join(out, "table.md"), "w").write("\n".join(L))
 print("\n".join(L))
-sys.exit(1 if failed else 0)
+sys.exit(1 if failed or notrun else 0)
 PY
