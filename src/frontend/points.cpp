@@ -12,6 +12,8 @@ namespace jr {
 
 void PointOptions::Check() const {
   JR_CHECK(max_features >= 1, "points.max_features must be >= 1, got ", max_features);
+  JR_CHECK(grid_cols >= 1 && grid_rows >= 1,
+           "points.grid_cols and points.grid_rows must be >= 1, got ", grid_cols, " x ", grid_rows);
   JR_CHECK(n_octave_layers >= 1, "points.n_octave_layers must be >= 1, got ", n_octave_layers);
   JR_CHECK(contrast_threshold > 0.0, "points.contrast_threshold must be > 0, got ",
            contrast_threshold);
@@ -70,6 +72,58 @@ void ToRootSift(cv::Mat& descriptors) {
   }
 }
 
+std::vector<int> SelectKeypointsOnGrid(const std::vector<cv::KeyPoint>& keypoints, cv::Size image,
+                                       int cols, int rows, int budget) {
+  JR_CHECK(cols >= 1 && rows >= 1 && budget >= 0, "SelectKeypointsOnGrid: bad grid or budget");
+  const int n = static_cast<int>(keypoints.size());
+  if (n <= budget) {
+    std::vector<int> all(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) all[static_cast<size_t>(i)] = i;
+    return all;
+  }
+  // Strongest first; ties by position then index, so the order never depends on the sort.
+  std::vector<int> order(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) order[static_cast<size_t>(i)] = i;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const cv::KeyPoint &ka = keypoints[static_cast<size_t>(a)],
+                       &kb = keypoints[static_cast<size_t>(b)];
+    if (ka.response != kb.response) return ka.response > kb.response;
+    if (ka.pt.y != kb.pt.y) return ka.pt.y < kb.pt.y;
+    if (ka.pt.x != kb.pt.x) return ka.pt.x < kb.pt.x;
+    return a < b;
+  });
+  const int cells = cols * rows;
+  const int quota = budget / cells;
+  std::vector<int> used(static_cast<size_t>(cells), 0);
+  std::vector<char> taken(static_cast<size_t>(n), 0);
+  int count = 0;
+  for (int i : order) {
+    const cv::Point2f& p = keypoints[static_cast<size_t>(i)].pt;
+    const int cx = std::clamp(static_cast<int>(p.x * cols / std::max(1, image.width)), 0, cols - 1);
+    const int cy =
+        std::clamp(static_cast<int>(p.y * rows / std::max(1, image.height)), 0, rows - 1);
+    int& u = used[static_cast<size_t>(cy * cols + cx)];
+    if (u < quota) {
+      ++u;
+      taken[static_cast<size_t>(i)] = 1;
+      ++count;
+    }
+  }
+  for (int i : order) {  // the rest of the budget: strongest left anywhere
+    if (count >= budget) break;
+    if (!taken[static_cast<size_t>(i)]) {
+      taken[static_cast<size_t>(i)] = 1;
+      ++count;
+    }
+  }
+  std::vector<int> keep;
+  keep.reserve(static_cast<size_t>(budget));
+  for (int i : order) {
+    if (taken[static_cast<size_t>(i)]) keep.push_back(i);
+  }
+  return keep;
+}
+
 PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrinsics& intrinsics,
                           const PointOptions& options) {
   options.Check();
@@ -95,11 +149,26 @@ PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrin
   }
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
+  const bool grid = options.grid_cols * options.grid_rows > 1;
   if (grey.cols >= 16 && grey.rows >= 16) {
+    // With the grid, every keypoint is detected and described and the selection happens below.
     cv::Ptr<cv::SIFT> sift =
-        cv::SIFT::create(options.max_features, options.n_octave_layers, options.contrast_threshold,
-                         options.edge_threshold, options.sigma);
+        cv::SIFT::create(grid ? 0 : options.max_features, options.n_octave_layers,
+                         options.contrast_threshold, options.edge_threshold, options.sigma);
     sift->detectAndCompute(grey, cv::noArray(), keypoints, descriptors);
+  }
+  if (grid && static_cast<int>(keypoints.size()) > options.max_features) {
+    const std::vector<int> keep = SelectKeypointsOnGrid(keypoints, grey.size(), options.grid_cols,
+                                                        options.grid_rows, options.max_features);
+    std::vector<cv::KeyPoint> kept;
+    cv::Mat kept_desc(static_cast<int>(keep.size()), descriptors.cols, descriptors.type());
+    kept.reserve(keep.size());
+    for (size_t i = 0; i < keep.size(); ++i) {
+      kept.push_back(keypoints[static_cast<size_t>(keep[i])]);
+      descriptors.row(keep[i]).copyTo(kept_desc.row(static_cast<int>(i)));
+    }
+    keypoints = std::move(kept);
+    descriptors = kept_desc;
   }
   // OpenCV may return slightly more than max_features when responses tie; keep the order stable.
   if (static_cast<int>(keypoints.size()) > options.max_features) {

@@ -4,6 +4,7 @@
 // its pixel, otherwise it stays a 2D point. 3D points carry the Kinect depth uncertainty
 // sigma_Z(Z) = 1.425e-3 Z^2 m (camera.h DepthSigma).
 #include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
 #include <vector>
 
 #include "frontend/depth_util.h"
@@ -13,7 +14,14 @@
 namespace jr {
 
 struct PointOptions {
-  int max_features = 1000;           // SIFT keypoints kept (strongest first), >= 1
+  int max_features = 1000;  // SIFT keypoints kept, >= 1
+  // Spatially balanced selection: the image is cut into grid_cols x grid_rows cells and each
+  // cell keeps its strongest keypoints up to max_features / cells; the rest of the budget goes to
+  // the strongest keypoints left anywhere. Without it (grid_cols = grid_rows = 1) the strongest
+  // keypoints of a busy background crowd out a low-contrast object (scene 1's box kept 2.5% of
+  // the keypoints on 3.6% of the image). 1 x 1 = strongest first, OpenCV's own selection.
+  int grid_cols = 8;                 // >= 1
+  int grid_rows = 6;                 // >= 1
   int n_octave_layers = 3;           // SIFT scales per octave, >= 1
   double contrast_threshold = 0.04;  // SIFT DoG contrast threshold (OpenCV units), > 0
   double edge_threshold = 10.0;      // SIFT edge (principal curvature ratio) threshold, > 0
@@ -49,6 +57,11 @@ struct PointResult {
 // empty (all points 2D). Throws jr::Error on bad types or sizes.
 PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrinsics& intrinsics,
                           const PointOptions& options);
+
+// Indices of at most `budget` keypoints, strongest first: per cell of a cols x rows grid over the
+// image its strongest up to budget / (cols * rows), then the strongest of the rest.
+std::vector<int> SelectKeypointsOnGrid(const std::vector<cv::KeyPoint>& keypoints, cv::Size image,
+                                       int cols, int rows, int budget);
 
 // Converts SIFT descriptors (CV_32F rows) to RootSIFT in place.
 void ToRootSift(cv::Mat& descriptors);

@@ -63,6 +63,8 @@ void Describe(DiscontinuityOptions& o, V& v) {
 template <class V>
 void Describe(PointOptions& o, V& v) {
   v("max_features", o.max_features);
+  v("grid_cols", o.grid_cols);
+  v("grid_rows", o.grid_rows);
   v("n_octave_layers", o.n_octave_layers);
   v("contrast_threshold", o.contrast_threshold);
   v("edge_threshold", o.edge_threshold);

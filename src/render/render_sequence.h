@@ -14,7 +14,7 @@
 
 namespace jr {
 
-inline constexpr const char* kRendererVersion = "jointrecon-render/1";
+inline constexpr const char* kRendererVersion = "jointrecon-render/2";
 
 struct RenderOptions {
   std::optional<uint64_t> seed;  // overrides the scene's seed

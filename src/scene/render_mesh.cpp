@@ -272,14 +272,29 @@ RenderMesh BuildRenderMesh(const Shape& shape, uint64_t texture_seed) {
     case Shape::Type::kQuad:
       AddRect(p, Eigen::Vector3f::Zero(), X * h.x(), Y * h.y(), tile, 4);
       break;
-    case Shape::Type::kBox:
-      AddRect(p, Z * h.z(), X * h.x(), Y * h.y(), tile);   // +z
-      AddRect(p, -Z * h.z(), Y * h.y(), X * h.x(), tile);  // -z
-      AddRect(p, X * h.x(), Y * h.y(), Z * h.z(), tile);   // +x
-      AddRect(p, -X * h.x(), Z * h.z(), Y * h.y(), tile);  // -x
-      AddRect(p, Y * h.y(), Z * h.z(), X * h.x(), tile);   // +y
-      AddRect(p, -Y * h.y(), X * h.x(), Z * h.z(), tile);  // -y
+    case Shape::Type::kBox: {
+      // A procedural box gets another texture (seed) on each face: with one texture all faces
+      // would show the same pattern and a box would have several equally good poses.
+      const Eigen::Vector3f c[6] = {Z * h.z(),  -Z * h.z(), X * h.x(),
+                                    -X * h.x(), Y * h.y(),  -Y * h.y()};
+      const Eigen::Vector3f ex[6] = {X * h.x(), Y * h.y(), Y * h.y(),
+                                     Z * h.z(), Z * h.z(), X * h.x()};
+      const Eigen::Vector3f ey[6] = {Y * h.y(), X * h.x(), Z * h.z(),
+                                     Y * h.y(), X * h.x(), Z * h.z()};
+      for (int face = 0; face < 6; ++face) {
+        if (mat.kind == Material::Kind::kProcedural && face > 0) {
+          RenderPart q;
+          q.color = mat.color;
+          q.texture = ProceduralTexture(
+              mat, texture_seed + 0x9E3779B97F4A7C15ull * static_cast<uint64_t>(face));
+          AddRect(q, c[face], ex[face], ey[face], tile);
+          rm.parts.push_back(std::move(q));
+        } else {
+          AddRect(p, c[face], ex[face], ey[face], tile);
+        }
+      }
       break;
+    }
     case Shape::Type::kCylinder: {
       const int n = 48;
       const float r = h.x();

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include "core/error.h"
 #include "tests/frontend/synthetic_scene.h"
@@ -82,6 +84,35 @@ TEST(Points, MaxFeaturesAndRootSift) {
     cv::minMaxLoc(r.descriptors.row(i), &mn);
     EXPECT_GE(mn, 0.0);
   }
+}
+
+TEST(Points, GridSelectionGivesAWeakCornerItsQuota) {
+  // 900 strong keypoints on the left half, 100 weak ones in the bottom-right cell of a 4 x 2 grid.
+  std::vector<cv::KeyPoint> k;
+  for (int i = 0; i < 900; ++i)
+    k.emplace_back(cv::Point2f(10.f + (i % 30) * 9.f, 10.f + (i / 30) * 15.f), 3.f, -1.f,
+                   1.0f + i * 1e-3f);
+  for (int i = 0; i < 100; ++i)
+    k.emplace_back(cv::Point2f(500.f + (i % 10) * 10.f, 300.f + (i / 10) * 10.f), 3.f, -1.f,
+                   0.01f + i * 1e-5f);
+  const cv::Size image(640, 480);
+  // Strongest first (1 x 1) keeps none of the weak ones.
+  const std::vector<int> plain = SelectKeypointsOnGrid(k, image, 1, 1, 200);
+  ASSERT_EQ(plain.size(), 200u);
+  for (int i : plain) EXPECT_LT(i, 900);
+  // 4 x 2: quota 25 per cell; the weak cell gets its 25 strongest; the strong cells fill the rest.
+  const std::vector<int> grid = SelectKeypointsOnGrid(k, image, 4, 2, 200);
+  ASSERT_EQ(grid.size(), 200u);
+  int weak = 0;
+  for (int i : grid) weak += i >= 900;
+  EXPECT_EQ(weak, 25);
+  for (int i = 975; i < 1000; ++i)
+    EXPECT_NE(std::find(grid.begin(), grid.end(), i), grid.end()) << i;
+  // Strongest first in the output, no duplicates.
+  for (size_t i = 1; i < grid.size(); ++i) EXPECT_GE(k[grid[i - 1]].response, k[grid[i]].response);
+  EXPECT_EQ(std::set<int>(grid.begin(), grid.end()).size(), grid.size());
+  // Fewer keypoints than the budget: all kept.
+  EXPECT_EQ(SelectKeypointsOnGrid(k, image, 4, 2, 5000).size(), k.size());
 }
 
 TEST(Points, RobustDepthWindow) {
