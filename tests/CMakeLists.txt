@@ -18,3 +18,4 @@ endforeach()
 if(TARGET test_frontend AND TARGET jr_eval)
   target_link_libraries(test_frontend PRIVATE jr_eval jr_scene)
 endif()
+target_link_libraries(test_registration PRIVATE jr_render jr_scene jr_frontend)  # rendered-frame tests

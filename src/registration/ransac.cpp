@@ -292,6 +292,7 @@ RansacResult EstimatePoseRansac(const Correspondences& corrs, const RansacOption
   SolverKind best_kind = SolverKind::kNone;
   int needed = o.max_iterations;
   int it = 0;
+  int inconsistent = 0;  // samples rejected by the invariant check
   auto consider = [&](const Rigid3& T, SolverKind kind) {
     const Score s = Evaluate(corrs, prep, T, o);
     if (s.msac < best.msac) {
@@ -318,7 +319,10 @@ RansacResult EstimatePoseRansac(const Correspondences& corrs, const RansacOption
       int k[3];
       DrawThree(rng, n_pool, k);
       for (int j = 0; j < 3; ++j) s[j] = prep.pool3d[k[j]];
-      if (o.check_sample_consistency && !SampleConsistent(corrs, prep, s, o)) continue;
+      if (o.check_sample_consistency && !SampleConsistent(corrs, prep, s, o)) {
+        ++inconsistent;
+        continue;
+      }
       SolverKind kind;
       if (const auto T = Solve3D(corrs, s, o.degeneracy, &kind)) consider(*T, kind);
     }
@@ -326,7 +330,8 @@ RansacResult EstimatePoseRansac(const Correspondences& corrs, const RansacOption
   res.iterations = it;
   res.ransac_ms = timer.ElapsedMs();
   if (best_kind == SolverKind::kNone) {
-    res.reason = "no non-degenerate minimal sample";
+    res.reason = "no non-degenerate minimal sample (" + std::to_string(inconsistent) + " of " +
+                 std::to_string(it) + " samples had inconsistent distances or angles)";
     return res;
   }
   res.solver = best_kind;
