@@ -295,7 +295,10 @@ TEST_P(RenderedPairs, FramePairsUpTo30DegAndHalfAMetreRegisterWithin1CmAnd1Deg) 
   RecordProperty("max_rotation_deg", std::to_string(max_r));
 }
 
-INSTANTIATE_TEST_SUITE_P(ShippedScenes, RenderedPairs, ::testing::ValuesIn(ShippedScenes()));
+INSTANTIATE_TEST_SUITE_P(ShippedScenes, RenderedPairs, ::testing::ValuesIn(ShippedScenes()),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           return info.param;
+                         });
 
 // An object covering <= 10% of the image turns abruptly by 90 deg about the camera's viewing ray
 // through its centre (the same face stays visible, rotated in the image). Its map is built from
@@ -512,7 +515,10 @@ INSTANTIATE_TEST_SUITE_P(
                       ObjectCase{"paper_scene3_office_two_instances", 1, ""},
                       ObjectCase{"two_objects_simultaneous", 1, ""},
                       ObjectCase{"two_objects_simultaneous", 2,
-                                 "can: its SIFT features do not survive the turn"}));
+                                 "can: its SIFT features do not survive the turn"}),
+    [](const ::testing::TestParamInfo<ObjectCase>& info) {
+      return info.param.scene + "_object" + std::to_string(info.param.object);
+    });
 
 }  // namespace
 }  // namespace jr
