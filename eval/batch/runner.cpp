@@ -1,5 +1,6 @@
 #include "eval/batch/runner.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +28,25 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kRenderedMarker = ".jr-rendered";  // written last into a cached sequence
+
+// Fault injection for the kill-point tests (tests/batch, docs/reliability.md):
+// JR_BATCH_FAULT=<point>:<k> SIGKILLs this process the k-th time (1-based, counted over the
+// process) it reaches <point>. Points, in the order a run passes them: config-written,
+// run-done, eval-done, renamed, row-appended, before-finish. Unset: nothing happens.
+void FaultPoint(const char* point) {
+  static const std::string spec = [] {
+    const char* e = std::getenv("JR_BATCH_FAULT");
+    return std::string(e ? e : "");
+  }();
+  if (spec.empty()) return;
+  const size_t colon = spec.rfind(':');
+  if (spec.compare(0, colon, point) != 0) return;
+  const int k = colon == std::string::npos ? 1 : std::atoi(spec.c_str() + colon + 1);
+  static std::mutex mutex;
+  static int hits = 0;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (++hits == k) ::kill(::getpid(), SIGKILL);
+}
 
 std::vector<std::string> RunCommandOf(const BatchOptions& o) {
   if (!o.run_command.empty()) return o.run_command;
@@ -257,6 +277,7 @@ RunOutcome ExecuteRun(const PlannedRun& run, const BatchPlan& plan, const BatchO
   fs::remove_all(final_dir, ec);
   fs::create_directories(work.parent_path());
   WriteFileAtomic(cfg, DumpJson(run.config));
+  FaultPoint("config-written");
 
   RunOutcome res;
   ResultRow& row = res.row;
@@ -282,6 +303,7 @@ RunOutcome ExecuteRun(const PlannedRun& run, const BatchPlan& plan, const BatchO
   po.stderr_path = logs / (run.id + ".run.stderr");
   po.timeout_s = timeout;
   const ProcessResult pr = RunProcess(po);
+  FaultPoint("run-done");
   row.run_time_s = pr.wall_s;
   res.children_s += pr.wall_s;
   auto tail = [](const ProcessOptions& p) {
@@ -310,7 +332,9 @@ RunOutcome ExecuteRun(const PlannedRun& run, const BatchPlan& plan, const BatchO
       try {
         const fs::path mfile = work / "metrics.json";
         row.metrics = FlattenMetrics(LoadJsonFile(mfile));
+        FaultPoint("eval-done");
         fs::rename(work, final_dir);
+        FaultPoint("renamed");
         row.metrics_hash = HashOfFile(final_dir / "metrics.json");
         row.status = "ok";
       } catch (const std::exception& e) {
@@ -457,6 +481,7 @@ BatchResult RunBatch(const BatchOptions& o) {
       try {
         RunOutcome oc = ExecuteRun(*todo[k], plan, o, log);
         sink.Append(oc.row);
+        FaultPoint("row-appended");
         const int d = ++done;
         std::lock_guard<std::mutex> lock(mutex);
         children_s += oc.children_s;
@@ -477,6 +502,7 @@ BatchResult RunBatch(const BatchOptions& o) {
   for (int t = 0; t < n_threads; ++t) threads.emplace_back(worker);
   for (auto& t : threads) t.join();
   if (error) std::rethrow_exception(error);
+  FaultPoint("before-finish");
   sink.Finish();
 
   for (const auto& row : sink.rows()) {

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# ThreadSanitizer stage (docs/reliability.md): builds only what the threaded code paths need
+# (test_mapping and test_pipeline) into build-tsan/ without benchmarks; the tests' helper
+# processes (`jointrecon render` and `eval`, single-threaded) are the main build's binary
+# (JR_MAIN_BIN, default build/bin/jointrecon, built by the first stage of scripts/test.sh).
+# Then it runs the mapping tests (asynchronous bundle adjustment overlapping tracking,
+# tests/mapping/async_overlap_test.cpp) and the pipeline tests that run BA async or two
+# front-end threads (tests/pipeline/reliability_test.cpp, end_to_end_test.cpp). Ceres runs
+# single-threaded (bundle_adjustment.cpp); CHOLMOD under it runs OpenMP regions in uninstrumented
+# libgomp, whose false positives are the one suppression (.ci/tsan.supp, with the reason). OpenCV
+# is not instrumented either; its pool synchronises through pthreads, which TSan intercepts.
+# Any report fails the stage (halt_on_error, exit code 66).
+# Usage: scripts/test-tsan.sh [extra gtest args...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup-deps.sh
+launcher=()
+if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+if [[ ! -f build-tsan/CMakeCache.txt ]]; then
+  cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJR_SANITIZE=thread \
+    -DJR_BUILD_BENCH=OFF "${launcher[@]}"
+fi
+t0=$SECONDS
+cmake --build build-tsan -j"${JR_JOBS:-2}" --target test_mapping test_pipeline
+echo "tsan: build $((SECONDS - t0)) s" >&2
+main_bin=${JR_MAIN_BIN:-$PWD/build/bin/jointrecon}
+[[ -x $main_bin ]] || { echo "tsan: $main_bin not built (run scripts/build.sh first)" >&2; exit 1; }
+ln -sf "$(realpath "$main_bin")" build-tsan/bin/jointrecon
+export TSAN_OPTIONS="halt_on_error=1:exitcode=66:second_deadlock_stack=1:history_size=4:suppressions=$PWD/.ci/tsan.supp"
+export JR_SOURCE_DIR="$PWD" JR_BIN_DIR="$PWD/build-tsan/bin"
+t1=$SECONDS
+build-tsan/bin/test_mapping "$@"
+build-tsan/bin/test_pipeline --gtest_filter='*Async*:*Thread*' "$@"
+echo "tsan: tests $((SECONDS - t1)) s, no report" >&2
