@@ -14,7 +14,8 @@ void DepthSegmentOptions::Check() const {
 }
 
 DepthSegmentResult ExtractDepthSegments(const cv::Mat& depth, const cv::Mat& plane_labels,
-                                        const DepthSegmentOptions& options) {
+                                        const DepthSegmentOptions& options,
+                                        const std::vector<int>* excluded) {
   options.Check();
   Timer timer;
   DepthSegmentResult result;
@@ -37,11 +38,18 @@ DepthSegmentResult ExtractDepthSegments(const cv::Mat& depth, const cv::Mat& pla
   };
 
   // Flood fill with an explicit stack (no recursion: a component can hold the whole image).
-  std::vector<int> label(n, -1);
+  std::vector<int> label(n, -1);  // -2: excluded
+  if (excluded) {
+    for (const int i : *excluded) {
+      JR_CHECK(i >= 0 && static_cast<size_t>(i) < n, "ExtractDepthSegments: excluded pixel ", i,
+               " outside the ", w, "x", h, " image");
+      label[static_cast<size_t>(i)] = -2;
+    }
+  }
   std::vector<int> counts;
   std::vector<int> stack;
   for (size_t s = 0; s < n; ++s) {
-    if (label[s] >= 0 || !free_pixel(s)) continue;
+    if (label[s] != -1 || !free_pixel(s)) continue;
     const int id = static_cast<int>(counts.size());
     int count = 0;
     label[s] = id;
@@ -57,7 +65,7 @@ DepthSegmentResult ExtractDepthSegments(const cv::Mat& depth, const cv::Mat& pla
       for (const long jl : nb) {
         if (jl < 0) continue;
         const size_t j = static_cast<size_t>(jl);
-        if (label[j] >= 0 || !free_pixel(j) || !connected(i, j)) continue;
+        if (label[j] != -1 || !free_pixel(j) || !connected(i, j)) continue;
         label[j] = id;
         stack.push_back(static_cast<int>(j));
       }

@@ -23,7 +23,10 @@ struct DepthSegmentResult {
 
 // depth: CV_32FC1 metres (0 / NaN = invalid); plane_labels: CV_32S (>= 0 = on a plane) of the same
 // size, or empty (no planes). Throws jr::Error on bad types or sizes.
+// excluded: optional pixel indices (v * width + u) that join no segment either (the planes'
+// noise bands, PlaneResult::support_pixels: support-plane pixels around an object's contact line).
 DepthSegmentResult ExtractDepthSegments(const cv::Mat& depth, const cv::Mat& plane_labels,
-                                        const DepthSegmentOptions& options);
+                                        const DepthSegmentOptions& options,
+                                        const std::vector<int>* excluded = nullptr);
 
 }  // namespace jr

@@ -116,7 +116,8 @@ FrontendResult ExtractFrameFeatures(const cv::Mat& bgr, const cv::Mat& depth_m,
     try {
       if (options.extract_planes) planes = ExtractPlanes(depth, intrinsics, options.planes);
       if (options.extract_depth_segments) {
-        depth_segments = ExtractDepthSegments(depth, planes.labels, options.depth_segments);
+        depth_segments = ExtractDepthSegments(depth, planes.labels, options.depth_segments,
+                                              &planes.support_pixels);
       }
     } catch (...) {
       geometry_error = std::current_exception();

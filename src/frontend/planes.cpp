@@ -115,6 +115,53 @@ double SmallestEigenvalue(const Eigen::Matrix3d& a) {
   return q + 2.0 * p * std::cos(phi + 2.0 * M_PI / 3.0);
 }
 
+// True when a complete block (no missing depth) bends or steps inside: the second differences of
+// its row means and of its column means of inverse depth exceed k standard deviations of their
+// noise. On a plane, 1/z is affine in (u, v), so those second differences are pure noise (the
+// row mean of bs pixels has sigma_w / sqrt(bs), sigma_w = sigma_Z / z^2; a second difference
+// sqrt(6) times that); a step between two parallel surfaces (a table edge over a leg 2.5 cm
+// behind it) or a crease (a table top meeting its front edge) puts all its change into one line.
+// A plane-fit MSE test misses both: the fit tilts to join the two strips.
+bool Bent(const std::vector<float>& zbuf, int w, int u0, int v0, int bs, double z_mean, double k,
+          int max_span) {
+  double rows[64], cols[64];
+  for (int t = 0; t < bs; ++t) rows[t] = cols[t] = 0.0;
+  for (int dv = 0; dv < bs; ++dv) {
+    const float* zr = &zbuf[static_cast<size_t>(v0 + dv) * w + u0];
+    for (int du = 0; du < bs; ++du) {
+      const double inv = 1.0 / zr[du];
+      rows[dv] += inv;
+      cols[du] += inv;
+    }
+  }
+  const double sigma_w = DepthSigma(z_mean) / (z_mean * z_mean);
+  const double limit = k * std::sqrt(6.0) * sigma_w * std::sqrt(static_cast<double>(bs));
+  // rows[] and cols[] are sums of bs values: the limit is scaled by bs accordingly.
+  // Spans s = 1..max_span lines: a crease's slope change adds up over s lines while the noise of
+  // a second difference does not grow (a grazing face 2-3 px wide beside a leg's front face).
+  for (int sp = 1; sp <= max_span; ++sp) {
+    for (int t = sp; t + sp < bs; ++t) {
+      if (std::fabs(rows[t + sp] - 2.0 * rows[t] + rows[t - sp]) > limit) return true;
+      if (std::fabs(cols[t + sp] - 2.0 * cols[t] + cols[t - sp]) > limit) return true;
+    }
+  }
+  return false;
+}
+
+// Mean squared distance of a point set (its moments) to a plane: n^T C n + (n.mean + d)^2.
+double PartMse(const PlaneFit& f, const Moments& m) {
+  const Eigen::Vector3d mean = m.Mean();
+  const double off = f.normal.dot(mean) + f.d;
+  return std::max(0.0, f.normal.dot(m.Covariance() * f.normal)) + off * off;
+}
+
+// The merge test on the parts: each part of a union must fit the union's plane within the MSE
+// threshold at its own depth, not only the union on average (a small part far off the plane
+// barely moves the union's MSE).
+bool FitsPart(const PlaneFit& f, const Moments& m, const PlaneOptions& o) {
+  return PartMse(f, m) <= o.MseThreshold(m.sz / m.n);
+}
+
 struct Node {
   Moments m;
   PlaneFit fit;
@@ -159,23 +206,40 @@ void Dedupe(std::vector<int>& v) {
   v.erase(std::unique(v.begin(), v.end()), v.end());
 }
 
-// Per plane label: moments of its pixels' points, the expected noise scatter sum of
-// sigma_Z^2 r r^T (upper triangle; r = (rx, ry, 1), the direction along which a pixel's depth
-// noise moves its point) when `scatter`, and the sum of sigma_Z^2 when `sigma2`.
+// Per plane label: moments of its pixels' points (`all`, may be null) and, over the pixels inside
+// the plane's block-level region (`region`: per block its plane, null = every pixel), the fit
+// moments, the expected noise scatter sum of sigma_Z^2 r r^T (upper triangle; r = (rx, ry, 1), the
+// direction along which a pixel's depth noise moves its point) when `scatter`, and the sum of
+// sigma_Z^2 over all pixels when `sigma2`. One pass over the image.
+struct Region {
+  const std::vector<int>* block_plane = nullptr;
+  int bs = 1, bw = 0, bh = 0;
+};
 void AccumulateLabels(const std::vector<int>& labels, const std::vector<float>& zbuf,
                       const std::vector<float>& ray_x, const std::vector<float>& ray_y, int w,
-                      int h, bool with_scatter, std::vector<Moments>* moments,
-                      std::vector<Eigen::Matrix3d>* scatter, std::vector<double>* sigma2) {
+                      int h, const Region& region, std::vector<Moments>* all,
+                      std::vector<Moments>* fit, std::vector<Eigen::Matrix3d>* scatter,
+                      std::vector<double>* sigma2) {
   for (int v = 0; v < h; ++v) {
+    const int by = region.block_plane ? std::min(v / region.bs, region.bh - 1) : 0;
+    const bool row_in_grid = !region.block_plane || v < region.bh * region.bs;
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
       const int k = labels[i];
       if (k < 0) continue;
       const size_t sk = static_cast<size_t>(k);
-      (*moments)[sk].Add(ray_x[u] * zbuf[i], ray_y[v] * zbuf[i], zbuf[i]);
+      const double x = ray_x[u] * zbuf[i], y = ray_y[v] * zbuf[i], z = zbuf[i];
+      if (all) (*all)[sk].Add(x, y, z);
       const double sz = DepthSigma(zbuf[i]), s2 = sz * sz;
       if (sigma2) (*sigma2)[sk] += s2;
-      if (with_scatter && scatter) {
+      if (region.block_plane) {
+        if (!row_in_grid || u >= region.bw * region.bs) continue;
+        if ((*region.block_plane)[static_cast<size_t>(by * region.bw + u / region.bs)] != k) {
+          continue;
+        }
+      }
+      if (fit) (*fit)[sk].Add(x, y, z);
+      if (scatter) {
         const double rx = ray_x[u], ry = ray_y[v];
         Eigen::Matrix3d& ns = (*scatter)[sk];
         ns(0, 0) += s2 * rx * rx;
@@ -200,6 +264,15 @@ void PlaneOptions::Check() const {
   discontinuity.Check("planes.discontinuity");
   JR_CHECK(mse_k_sigma >= 0.0, "planes.mse_k_sigma must be >= 0, got ", mse_k_sigma);
   JR_CHECK(mse_eps_m >= 0.0, "planes.mse_eps_m must be >= 0, got ", mse_eps_m);
+  JR_CHECK(block_step_k_sigma >= 0.0, "planes.block_step_k_sigma must be >= 0, got ",
+           block_step_k_sigma);
+  JR_CHECK(block_step_eps_m >= 0.0, "planes.block_step_eps_m must be >= 0, got ", block_step_eps_m);
+  JR_CHECK(block_bend_k_sigma >= 0.0, "planes.block_bend_k_sigma must be >= 0, got ",
+           block_bend_k_sigma);
+  JR_CHECK(block_bend_max_span >= 1 && 2 * block_bend_max_span < block_size,
+           "planes.block_bend_max_span must be in [1, (block_size - 1) / 2], got ",
+           block_bend_max_span);
+  JR_CHECK(block_mse_eps_m >= 0.0, "planes.block_mse_eps_m must be >= 0, got ", block_mse_eps_m);
   JR_CHECK(mse_k_sigma > 0.0 || mse_eps_m > 0.0,
            "planes: mse_k_sigma and mse_eps_m cannot both be 0");
   JR_CHECK(max_merge_angle_deg > 0.0 && max_merge_angle_deg <= 180.0,
@@ -207,6 +280,9 @@ void PlaneOptions::Check() const {
   JR_CHECK(min_plane_pixels >= 1, "planes.min_plane_pixels must be >= 1, got ", min_plane_pixels);
   JR_CHECK(max_rms_k_sigma >= 0.0, "planes.max_rms_k_sigma must be >= 0, got ", max_rms_k_sigma);
   JR_CHECK(rms_eps_m >= 0.0, "planes.rms_eps_m must be >= 0, got ", rms_eps_m);
+  JR_CHECK(refine_reach_blocks >= -1, "planes.refine_reach_blocks must be >= -1, got ",
+           refine_reach_blocks);
+  JR_CHECK(support_k_sigma >= 0.0, "planes.support_k_sigma must be >= 0, got ", support_k_sigma);
   JR_CHECK(refine_k_sigma > 0.0, "planes.refine_k_sigma must be > 0, got ", refine_k_sigma);
 }
 
@@ -244,6 +320,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   };
 
   const int bs = options.block_size;
+  const double bend_k = options.block_bend_k_sigma;
   const int bw = w / bs, bh = h / bs;  // a partial last row/column of blocks is left to phase 3
   result.num_blocks = bw * bh;
   std::vector<Node> nodes(static_cast<size_t>(bw * bh));
@@ -276,11 +353,62 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         }
       }
       if (broken || m.n < 3) continue;
+      if (bend_k > 0.0 && missing == 0 &&
+          Bent(zbuf, w, bx * bs, by * bs, bs, m.sz / m.n, bend_k, options.block_bend_max_span)) {
+        continue;
+      }
       Node& node = nodes[static_cast<size_t>(by * bw + bx)];
       node.m = m;
       node.fit = Fit(m);
-      if (node.fit.mse > options.MseThreshold(node.fit.centroid.z())) continue;
+      if (node.fit.mse > options.BlockMseThreshold(node.fit.centroid.z())) continue;
       block_valid[static_cast<size_t>(by * bw + bx)] = 1;
+    }
+  }
+  // Edges between 4-neighbouring blocks, cut at a step between them: the mean distance of each
+  // block's border line (the pixels next to the other block) to the other block's plane. On one
+  // surface, and across a crease, it is noise (sigma_Z / sqrt(block_size)); between two parallel
+  // surfaces it is the step (a table edge over a leg 2.5 cm behind it: 10 sigma_Z at 1.3 m, but
+  // below the pixel discontinuity threshold, which has to allow grazing surfaces).
+  const double step_k = options.block_step_k_sigma;
+  auto line_offset = [&](const PlaneFit& f, int u0, int v0, int du, int dv) {
+    double sum = 0.0;
+    int n = 0;
+    for (int t = 0; t < bs; ++t) {
+      const int u = u0 + t * du, v = v0 + t * dv;
+      const float z = z_at(u, v);
+      if (z <= 0.f) continue;
+      sum += f.normal.dot(Eigen::Vector3d(ray_x[static_cast<size_t>(u)] * z,
+                                          ray_y[static_cast<size_t>(v)] * z, z)) +
+             f.d;
+      ++n;
+    }
+    return n > 0 ? std::fabs(sum / n) : 0.0;
+  };
+  // a: block (bx, by); b: its right (right = true) or lower neighbour.
+  auto stepped = [&](int bx, int by, bool right) {
+    if (step_k <= 0.0) return false;
+    const Node& na = nodes[static_cast<size_t>(by * bw + bx)];
+    const Node& nb = nodes[static_cast<size_t>(by * bw + bx + (right ? 1 : bw))];
+    double ab, ba;
+    if (right) {  // a's last column against b's plane, b's first column against a's plane
+      ab = line_offset(nb.fit, (bx + 1) * bs - 1, by * bs, 0, 1);
+      ba = line_offset(na.fit, (bx + 1) * bs, by * bs, 0, 1);
+    } else {
+      ab = line_offset(nb.fit, bx * bs, (by + 1) * bs - 1, 1, 0);
+      ba = line_offset(na.fit, bx * bs, (by + 1) * bs, 1, 0);
+    }
+    const double z = 0.5 * (na.fit.centroid.z() + nb.fit.centroid.z());
+    return 0.5 * (ab + ba) > step_k * DepthSigma(z) + options.block_step_eps_m;
+  };
+  std::vector<char> right_ok(static_cast<size_t>(bw * bh), 0), down_ok(right_ok.size(), 0);
+  for (int by = 0; by < bh; ++by) {
+    for (int bx = 0; bx < bw; ++bx) {
+      const size_t i = static_cast<size_t>(by * bw + bx);
+      if (!block_valid[i]) continue;
+      if (bx + 1 < bw && block_valid[i + 1]) right_ok[i] = !stepped(bx, by, true);
+      if (by + 1 < bh && block_valid[i + static_cast<size_t>(bw)]) {
+        down_ok[i] = !stepped(bx, by, false);
+      }
     }
   }
   std::priority_queue<HeapEntry, std::vector<HeapEntry>, std::greater<HeapEntry>> heap;
@@ -293,10 +421,10 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         continue;
       }
       ++result.num_valid_blocks;
-      if (bx > 0 && block_valid[static_cast<size_t>(i - 1)]) node.nbrs.push_back(i - 1);
-      if (bx + 1 < bw && block_valid[static_cast<size_t>(i + 1)]) node.nbrs.push_back(i + 1);
-      if (by > 0 && block_valid[static_cast<size_t>(i - bw)]) node.nbrs.push_back(i - bw);
-      if (by + 1 < bh && block_valid[static_cast<size_t>(i + bw)]) node.nbrs.push_back(i + bw);
+      if (bx > 0 && right_ok[static_cast<size_t>(i - 1)]) node.nbrs.push_back(i - 1);
+      if (bx + 1 < bw && right_ok[static_cast<size_t>(i)]) node.nbrs.push_back(i + 1);
+      if (by > 0 && down_ok[static_cast<size_t>(i - bw)]) node.nbrs.push_back(i - bw);
+      if (by + 1 < bh && down_ok[static_cast<size_t>(i)]) node.nbrs.push_back(i + bw);
       heap.push({node.fit.mse, i});
     }
   }
@@ -340,6 +468,19 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     }
     PlaneFit best_fit;
     if (best >= 0) best_fit = Fit(best_m);
+    if (best >= 0 && options.merge_part_test &&
+        (!FitsPart(best_fit, nodes[static_cast<size_t>(a)].m, options) ||
+         !FitsPart(best_fit, nodes[static_cast<size_t>(best)].m, options))) {
+      // The union's average fit passes but one part lies off the merged plane (a step between
+      // two parallel surfaces, e.g. a table's front edge and a leg 2.5 cm behind it): these two
+      // never merge; a stays in the heap to merge with its other neighbours.
+      auto& na = nodes[static_cast<size_t>(a)].nbrs;
+      auto& nb = nodes[static_cast<size_t>(best)].nbrs;
+      na.erase(std::remove(na.begin(), na.end(), best), na.end());
+      nb.erase(std::remove(nb.begin(), nb.end(), a), nb.end());
+      heap.push({nodes[static_cast<size_t>(a)].fit.mse, a});
+      continue;
+    }
     if (best < 0) {
       // Final: it can merge with nothing; keep it if it is large enough, detach it either way.
       Node& na = nodes[static_cast<size_t>(a)];
@@ -399,6 +540,18 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   labels.assign(static_cast<size_t>(w) * h, -1);
   std::vector<unsigned char>& core = ws.core;
   core.assign(static_cast<size_t>(w) * h, 0);
+  // The pixels each plane is fitted to: its labelled pixels inside its block-level region (the
+  // blocks that passed every block test and merged into it), so that the pixels grown beyond
+  // (which only have to be within refine_k_sigma of the plane) cannot tilt it: a toy's belly
+  // touching a 5 cm table edge tilted the edge by 13 deg. All labelled pixels when
+  // fit_block_region_only is off.
+  Region region;
+  if (options.fit_block_region_only && bw > 0 && bh > 0) {
+    region.block_plane = &block_plane;
+    region.bs = bs;
+    region.bw = bw;
+    region.bh = bh;
+  }
   auto fill_block = [&](int bx, int by, int k, bool is_core) {
     for (int v = by * bs; v < (by + 1) * bs; ++v) {
       for (int u = bx * bs; u < (bx + 1) * bs; ++u) {
@@ -451,6 +604,41 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     // eps) with a few rows of the adjacent face, and on a narrow plane (a table edge, a leg)
     // those rows tilt the normal by degrees; they go to the adjacent plane when it is closer, and
     // pixels further than refine_k_sigma sigma_Z from their plane are released.
+    // Where each plane may grow: the blocks within refine_reach_blocks of its block-level region
+    // (Feng et al. refine only the boundary region). Unbounded growth lets a plane follow a
+    // surface that touches it tangentially (a toy's belly hanging in front of a table edge stays
+    // within 3 sigma_Z of the edge's plane along a wide band).
+    const int reach = options.refine_reach_blocks;
+    std::vector<int> near_start, near_planes;
+    if (reach >= 0) {
+      near_start.assign(static_cast<size_t>(bw * bh) + 1, 0);
+      for (int by = 0; by < bh; ++by) {
+        for (int bx = 0; bx < bw; ++bx) {
+          const size_t b = static_cast<size_t>(by * bw + bx);
+          near_start[b] = static_cast<int>(near_planes.size());
+          for (int y = std::max(0, by - reach); y <= std::min(bh - 1, by + reach); ++y) {
+            for (int x = std::max(0, bx - reach); x <= std::min(bw - 1, bx + reach); ++x) {
+              const int k = block_plane[static_cast<size_t>(y * bw + x)];
+              if (k < 0) continue;
+              if (std::find(near_planes.begin() + near_start[b], near_planes.end(), k) ==
+                  near_planes.end()) {
+                near_planes.push_back(k);
+              }
+            }
+          }
+        }
+      }
+      near_start[static_cast<size_t>(bw * bh)] = static_cast<int>(near_planes.size());
+    }
+    auto may_grow = [&](int k, int j) {
+      if (reach < 0) return true;
+      const int bx = std::min((j % w) / bs, bw - 1), by = std::min((j / w) / bs, bh - 1);
+      const size_t b = static_cast<size_t>(by * bw + bx);
+      for (int t = near_start[b]; t < near_start[b + 1]; ++t) {
+        if (near_planes[static_cast<size_t>(t)] == k) return true;
+      }
+      return false;
+    };
     std::vector<float>& best = ws.best;
     best.assign(static_cast<size_t>(w) * h, 1e30f);
     std::vector<int>& queue = ws.queue;
@@ -468,8 +656,8 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       if (pass == 1) {
         std::vector<Moments> m1(static_cast<size_t>(num_planes));
         std::vector<Eigen::Matrix3d> ns1(static_cast<size_t>(num_planes), Eigen::Matrix3d::Zero());
-        AccumulateLabels(labels, zbuf, ray_x, ray_y, w, h, options.debias_noise, &m1, &ns1,
-                         nullptr);
+        AccumulateLabels(labels, zbuf, ray_x, ray_y, w, h, region, nullptr, &m1,
+                         options.debias_noise ? &ns1 : nullptr, nullptr);
         for (int k = 0; k < num_planes; ++k) {
           const size_t sk = static_cast<size_t>(k);
           if (m1[sk].n < 3) continue;
@@ -511,7 +699,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
           const size_t sj = static_cast<size_t>(j);
           if (labels[sj] == k) continue;
           const float zj = zbuf[sj];
-          if (zj <= 0.f || discontinuous(zi, zj)) continue;
+          if (zj <= 0.f || discontinuous(zi, zj) || !may_grow(k, j)) continue;
           const float dist = distance(f, sj);
           if (dist > k_sigma * static_cast<float>(DepthSigma(zj)) || dist >= best[sj]) continue;
           best[sj] = dist;
@@ -529,15 +717,23 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   // along which each pixel's depth noise moves its point.
   std::vector<Eigen::Matrix3d> noise_scatter(static_cast<size_t>(num_planes),
                                              Eigen::Matrix3d::Zero());
-  AccumulateLabels(labels, zbuf, ray_x, ray_y, w, h, options.debias_noise, &moments, &noise_scatter,
-                   &sigma2_sum);
+  std::vector<Moments> fit_moments(static_cast<size_t>(num_planes));
+  AccumulateLabels(labels, zbuf, ray_x, ray_y, w, h, region, &moments, &fit_moments,
+                   options.debias_noise ? &noise_scatter : nullptr, &sigma2_sum);
   std::vector<int> order;
   std::vector<PlaneFit> final_fits(static_cast<size_t>(num_planes));
   for (int k = 0; k < num_planes; ++k) {
     const Moments& m = moments[static_cast<size_t>(k)];
     if (m.n < options.min_plane_pixels) continue;
-    final_fits[static_cast<size_t>(k)] =
-        options.debias_noise ? FitDebiased(m, noise_scatter[static_cast<size_t>(k)]) : Fit(m);
+    const Moments& fm =
+        fit_moments[static_cast<size_t>(k)].n >= 3 ? fit_moments[static_cast<size_t>(k)] : m;
+    PlaneFit& f = final_fits[static_cast<size_t>(k)];
+    f = options.debias_noise ? FitDebiased(fm, noise_scatter[static_cast<size_t>(k)]) : Fit(fm);
+    // Centroid (projected onto the plane) and MSE over all the plane's pixels, against the plane
+    // fitted to its region.
+    const Eigen::Vector3d mean = m.Mean();
+    f.centroid = mean - (f.normal.dot(mean) + f.d) * f.normal;
+    f.mse = PartMse(f, m);
     if (options.max_rms_k_sigma > 0.0) {
       const double limit = options.max_rms_k_sigma * options.max_rms_k_sigma *
                                sigma2_sum[static_cast<size_t>(k)] / m.n +
@@ -568,6 +764,55 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       const int k = labels[static_cast<size_t>(v) * w + u];
       out[u] = k >= 0 ? remap[static_cast<size_t>(k)] : -1;
     }
+  }
+  // The planes' noise bands: unlabelled pixels connected to a plane (no depth discontinuity)
+  // through pixels within support_k_sigma sigma_Z of its final fit. They stay off the plane (its
+  // reach is bounded) but are not object material either: the depth segments skip them, so an
+  // object standing on a table is not joined to the table pixels around its contact line.
+  if (options.support_k_sigma > 0.0 && !result.planes.empty()) {
+    // In place: `labels` becomes the output ids, then also marks the band (no new image buffer:
+    // a fresh 1.2 MB allocation per frame cost more in page faults than the band itself).
+    for (size_t i = 0; i < labels.size(); ++i) {
+      if (labels[i] >= 0) labels[i] = remap[static_cast<size_t>(labels[i])];
+    }
+    std::vector<int>& queue = ws.queue;
+    queue.clear();
+    for (int v = 0; v < h; ++v) {  // seeds: plane pixels next to an unlabelled valid pixel
+      for (int u = 0; u < w; ++u) {
+        const size_t i = static_cast<size_t>(v) * w + u;
+        if (labels[i] < 0) continue;
+        const bool border = (u > 0 && labels[i - 1] < 0 && zbuf[i - 1] > 0.f) ||
+                            (u + 1 < w && labels[i + 1] < 0 && zbuf[i + 1] > 0.f) ||
+                            (v > 0 && labels[i - w] < 0 && zbuf[i - w] > 0.f) ||
+                            (v + 1 < h && labels[i + w] < 0 && zbuf[i + w] > 0.f);
+        if (border) queue.push_back(static_cast<int>(i));
+      }
+    }
+    const float ks = static_cast<float>(options.support_k_sigma);
+    for (size_t head = 0; head < queue.size(); ++head) {
+      const int i = queue[head];
+      const PlaneMeasurement& pm =
+          result.planes[static_cast<size_t>(labels[static_cast<size_t>(i)])];
+      const float nx = static_cast<float>(pm.normal.x()), ny = static_cast<float>(pm.normal.y()),
+                  nz = static_cast<float>(pm.normal.z()), pd = static_cast<float>(pm.d);
+      const float zi = zbuf[static_cast<size_t>(i)];
+      const int u = i % w, v = i / w;
+      const int nb[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1,
+                         v + 1 < h ? i + w : -1};
+      for (const int j : nb) {
+        if (j < 0 || labels[static_cast<size_t>(j)] >= 0) continue;
+        const float zj = zbuf[static_cast<size_t>(j)];
+        if (zj <= 0.f || discontinuous(zi, zj)) continue;
+        const int uj = j % w, vj = j / w;
+        const float dist = std::fabs(nx * ray_x[static_cast<size_t>(uj)] * zj +
+                                     ny * ray_y[static_cast<size_t>(vj)] * zj + nz * zj + pd);
+        if (dist > ks * static_cast<float>(DepthSigma(zj))) continue;
+        labels[static_cast<size_t>(j)] = labels[static_cast<size_t>(i)];
+        result.support_pixels.push_back(j);
+        queue.push_back(j);
+      }
+    }
+    std::sort(result.support_pixels.begin(), result.support_pixels.end());
   }
   result.refine_ms = timer.ElapsedMs();
   return result;

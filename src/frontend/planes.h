@@ -19,6 +19,7 @@
 //
 // Frame: the camera's optical frame. Each plane is n.x + d = 0 with |n| = 1 and d > 0 (the normal
 // points towards the camera).
+#include <algorithm>
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
@@ -34,10 +35,41 @@ struct PlaneOptions {
   DiscontinuityOptions discontinuity;  // neighbouring pixels this far apart split a block
   double mse_k_sigma = 1.6;            // T(Z) = (mse_k_sigma sigma_Z(Z) + mse_eps_m)^2, >= 0
   double mse_eps_m = 0.004;            // m, >= 0
-  double max_merge_angle_deg = 45.0;   // nodes whose normals differ more never merge, (0, 180]
-  int min_plane_pixels = 800;          // planes with fewer inlier pixels are dropped, >= 1
-  bool refine = true;                  // phase 3 (pixel-level refinement); off: block-level masks
-  double refine_k_sigma = 3.0;  // a pixel joins a plane within refine_k_sigma sigma_Z(Z), > 0
+  // Initial blocks use the tighter T_block(Z) = (mse_k_sigma sigma_Z(Z) + block_mse_eps_m)^2: a
+  // 10 px block is one surface or none. With the merge eps, a block straddling a small depth
+  // step (a few rows of a table edge over a leg 2.5 cm behind it, below the discontinuity
+  // threshold) passes and bridges the two surfaces; pure noise stays near sigma_Z^2.
+  double block_mse_eps_m = 0.001;  // m, >= 0
+  // Two neighbouring blocks are not joined when the mean distance of each one's border line to the
+  // other's plane exceeds block_step_k_sigma sigma_Z(Z) + block_step_eps_m (a step between
+  // parallel surfaces; the line mean has noise sigma_Z / sqrt(block_size)). 0 disables the test.
+  // A complete block is rejected when the second difference of its row (or column) means of
+  // inverse depth exceeds block_bend_k_sigma times its noise: a step or a crease inside the block
+  // (on a plane 1/z is affine in the pixel coordinates). 0 disables the test.
+  double block_bend_k_sigma = 5.0;  // >= 0
+  // Second differences over 1..block_bend_max_span lines (a crease's slope change adds up over s
+  // lines, the noise does not). 3 also catches a leg's 2-3 px grazing side face (robot_toy legs
+  // 2.2 -> < 1 deg) but rejects more blocks of far grazing planes: the office scene's far table
+  // top stopped being a plane and its small box lost its pure segment. Default 1.
+  int block_bend_max_span = 1;        // [1, (block_size - 1) / 2]
+  double block_step_k_sigma = 3.0;    // >= 0
+  double block_step_eps_m = 0.002;    // m, >= 0
+  double max_merge_angle_deg = 45.0;  // nodes whose normals differ more never merge, (0, 180]
+  // Merge test on the parts, not only the union: each of the two nodes must fit the merged plane
+  // (mean squared distance <= T at its own depth). The union's MSE alone lets a node grow block by
+  // block across a small depth step between parallel surfaces (a table's front edge and a leg
+  // face 2.5 cm behind it: 10 sigma_Z at 1.3 m, yet one block barely moves a long strip's MSE).
+  bool merge_part_test = true;
+  int min_plane_pixels = 800;  // planes with fewer inlier pixels are dropped, >= 1
+  bool refine = true;          // phase 3 (pixel-level refinement); off: block-level masks
+  // Pixels join a plane only within this many blocks of its block-level region (-1: anywhere
+  // connected). Unbounded growth follows surfaces that touch the plane tangentially.
+  int refine_reach_blocks = 1;
+  double refine_k_sigma = 3.0;
+  // PlaneResult::support_pixels: the unlabelled pixels connected to a plane (no depth
+  // discontinuity) through pixels within support_k_sigma sigma_Z of its final plane. 0: off.
+  double support_k_sigma =
+      3.0;  // >= 0  // a pixel joins a plane within refine_k_sigma sigma_Z(Z), > 0
 
   // Final check on each refined plane: its MSE must not exceed max_rms_k_sigma^2 times the mean
   // sigma_Z^2 of its pixels plus rms_eps_m^2. The merge threshold's eps lets gently curved
@@ -47,6 +79,9 @@ struct PlaneOptions {
   // covariance (a consistent fit under depth noise along the rays; plain total least squares
   // tilts far planes seen at grazing angles by degrees). Turn off for noise-free depth.
   bool debias_noise = true;
+  // Fit each plane (refinement pass 2 and the final fit) to its pixels inside its block-level
+  // region only; the pixels grown beyond it are inliers but do not move the plane.
+  bool fit_block_region_only = true;
   double max_rms_k_sigma = 1.5;  // >= 0
   double rms_eps_m = 0.0015;     // m, >= 0
 
@@ -55,13 +90,21 @@ struct PlaneOptions {
     const double s = mse_k_sigma * DepthSigma(z_m) + mse_eps_m;
     return s * s;
   }
+  double BlockMseThreshold(double z_m) const {
+    const double s = mse_k_sigma * DepthSigma(z_m) + std::min(block_mse_eps_m, mse_eps_m);
+    return s * s;
+  }
 };
 
 struct PlaneResult {
   std::vector<PlaneMeasurement> planes;  // sorted by pixel count, largest first
   cv::Mat labels;                        // CV_32S per pixel: plane index or -1
-  int num_blocks = 0;                    // blocks in the grid
-  int num_valid_blocks = 0;              // blocks that became graph nodes
+  // Pixel indices (v * width + u, ascending) of the planes' noise bands: unlabelled pixels
+  // connected to a plane through pixels within support_k_sigma sigma_Z of it
+  // (PlaneOptions::support_k_sigma). The depth segments skip them.
+  std::vector<int> support_pixels;
+  int num_blocks = 0;        // blocks in the grid
+  int num_valid_blocks = 0;  // blocks that became graph nodes
   double init_ms = 0.0, merge_ms = 0.0, refine_ms = 0.0;
 };
 

@@ -84,6 +84,28 @@ TEST(DepthSegments, PlanePixelsAreExcludedAndSmallPiecesDropped) {
   EXPECT_TRUE(ExtractDepthSegments(f.depth, planes.labels, o).pixel_counts.empty());
 }
 
+TEST(DepthSegments, ExcludedPixelsJoinNoSegmentAndCutIt) {
+  // One wall; a 3 px wide vertical band of excluded pixels (a plane's noise band) cuts it in two.
+  test::SynthScene scene;
+  scene.planes = {{2, 2.0, 2}};
+  const test::SynthFrame f = test::RenderSynth(scene, true, 5);
+  std::vector<int> excluded;
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 300; u < 303; ++u) excluded.push_back(v * 640 + u);
+  }
+  const DepthSegmentResult whole = ExtractDepthSegments(f.depth, cv::Mat(), DepthSegmentOptions());
+  ASSERT_EQ(whole.pixel_counts.size(), 1u);
+  const DepthSegmentResult cut =
+      ExtractDepthSegments(f.depth, cv::Mat(), DepthSegmentOptions(), &excluded);
+  ASSERT_EQ(cut.pixel_counts.size(), 2u);
+  EXPECT_EQ(cut.pixel_counts[0] + cut.pixel_counts[1] + static_cast<int>(excluded.size()),
+            whole.pixel_counts[0]);
+  for (const int i : excluded) EXPECT_EQ(cut.labels.at<int>(i / 640, i % 640), -1);
+  EXPECT_NE(cut.labels.at<int>(240, 100), cut.labels.at<int>(240, 500));
+  const std::vector<int> outside = {640 * 480};
+  EXPECT_THROW(ExtractDepthSegments(f.depth, cv::Mat(), DepthSegmentOptions(), &outside), Error);
+}
+
 TEST(DepthSegments, DegenerateAndBadInput) {
   DepthSegmentResult r = ExtractDepthSegments(cv::Mat(480, 640, CV_32F, cv::Scalar(0)), cv::Mat(),
                                               DepthSegmentOptions());

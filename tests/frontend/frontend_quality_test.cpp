@@ -89,7 +89,10 @@ TEST(FrontendQuality, ShippedSceneMeetsTheCriteriaItMeets) {
   EXPECT_GT(s.points_scored, 300);
   EXPECT_GE(s.object_frames, 3);
   EXPECT_GE(s.coverage_mean, 0.8);
-  // Offsets: the mean is well inside 1.5 cm; the worst (far planes, lever arm) is bounded.
+  // Since the step / crease block tests and the region-only fits, this scene meets the offset
+  // and the coverage criteria too (the leg's grazing side face tilted a 1% plane by 3.9 deg).
+  EXPECT_LE(s.offset_error_max_m, options.max_offset_m);
+  EXPECT_GE(s.coverage_min, options.min_coverage);
   EXPECT_LE(s.offset_error_mean_m, options.max_offset_m);
   // A plane's centroid lies on its true plane (what the offset error is not: it is n-error x
   // distance of the plane from the camera's origin).

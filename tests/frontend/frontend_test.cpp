@@ -96,6 +96,34 @@ TEST(Frontend, RoomSegmentsPlanesAndPoints) {
   EXPECT_GT(r.timings.planes_ms, 0.0);
 }
 
+// Objects standing on a floor, seen from 1 m above at 1.5-2.5 m: a sphere (id 4, curved: a depth
+// segment) resting on the floor and a low box (id 3, planar faces). Every object's pixels are
+// covered by segments of purity >= 0.9 (the fescore criterion): the floor's pixels around the
+// contact line stay out of the objects' segments.
+TEST(Frontend, ObjectsStandingOnAPlaneGetTheirOwnSegments) {
+  test::SynthScene scene;
+  scene.world_from_camera = test::CameraRotation(30.0, 0.0);
+  scene.planes = {{1, 1.0, 1}, {2, 4.0, 2}};
+  scene.boxes = {{Eigen::Vector3d(-0.6, 0.85, 2.0), Eigen::Vector3d(-0.25, 1.0, 2.3), 3}};
+  scene.spheres = {{Eigen::Vector3d(0.3, 0.82, 2.1), 0.18, 4}};
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    const test::SynthFrame f = test::RenderSynth(scene, true, seed);
+    cv::Mat mask16;
+    f.instance.convertTo(mask16, CV_16U);
+    const FrontendResult r =
+        ExtractFrameFeatures(f.bgr, f.depth, scene.intrinsics, FrontendOptions());
+    const eval::FrameAnnotation ann = eval::AnnotateFrame(r.features, mask16);
+    for (int id : {3, 4}) {
+      ASSERT_GT(cv::countNonZero(f.instance == id), 1500) << id;
+      EXPECT_GE(eval::PureCoverage(r.features.segment_labels, ann.segments, mask16, id, 0.9), 0.8)
+          << "seed " << seed << " object " << id;
+    }
+    // The floor stays one accurate plane around them.
+    ASSERT_FALSE(r.features.planes.empty());
+    EXPECT_GE(ann.planes[0].purity, 0.99);
+  }
+}
+
 TEST(Frontend, ThreadsDoNotChangeResults) {
   const test::SynthScene scene = test::RoomScene(true);
   const test::SynthFrame frame = test::RenderSynth(scene, true, 13);

@@ -138,6 +138,69 @@ TEST(Planes, NarrowFarPlanesAreNotTiltedByDepthNoise) {
   EXPECT_LE(error_deg[1][side], 0.5);
 }
 
+// A table's front edge (a 5 cm strip, id 3) with a wide leg (id 5) directly below it whose front
+// face is 2.5 cm further away (10 sigma_Z at 1.3 m, below the pixel discontinuity threshold), seen
+// from 0.35 m above; a wall behind. Returns the faces' ids in *edge_face, *leg_face.
+test::SynthScene TableEdgeOverLeg(int* edge_face, int* leg_face) {
+  test::SynthScene s;
+  s.planes = {{2, 3.0, 2}};
+  s.boxes = {{Eigen::Vector3d(-0.7, 0.10, 1.30), Eigen::Vector3d(0.7, 0.15, 2.2), 3},
+             {Eigen::Vector3d(-0.35, 0.15, 1.325), Eigen::Vector3d(0.35, 0.60, 1.40), 5}};
+  *edge_face = 10 * 3 + 1 + 2 * 2;  // the z-lo (front) faces
+  *leg_face = 10 * 5 + 1 + 2 * 2;
+  return s;
+}
+
+TEST(Planes, StepBetweenParallelPlanesIsNotMerged) {
+  int edge = 0, leg = 0;
+  const test::SynthScene scene = TableEdgeOverLeg(&edge, &leg);
+  PlaneOptions before;  // the merge and block tests of this change off: the step is merged
+  before.merge_part_test = false;
+  before.block_bend_k_sigma = 0.0;
+  before.block_step_k_sigma = 0.0;
+  before.block_mse_eps_m = before.mse_eps_m;
+  before.fit_block_region_only = false;
+  before.refine_reach_blocks = -1;
+  int failed_before = 0;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    SCOPED_TRACE(testing::Message() << "seed " << seed);
+    const test::SynthFrame f = test::RenderSynth(scene, true, seed);
+    const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, PlaneOptions());
+    const Evaluation e = Evaluate(r, f, 2000);
+    const Evaluation b = Evaluate(ExtractPlanes(f.depth, scene.intrinsics, before), f, 2000);
+    int found = 0;
+    for (const PlaneCheck& c : e.faces) {
+      if (c.face != edge && c.face != leg) continue;
+      ++found;
+      SCOPED_TRACE(testing::Message() << "face " << c.face);
+      ASSERT_GE(c.detected, 0);
+      EXPECT_LE(c.angle_deg, 1.0);
+      EXPECT_LE(c.offset_m, 0.005);
+      EXPECT_GE(c.coverage, 0.8);
+      EXPECT_GE(e.purity[static_cast<size_t>(c.detected)], 0.98);
+    }
+    EXPECT_EQ(found, 2);
+    // Edge and leg are two different planes.
+    int edge_plane = -1, leg_plane = -1;
+    for (const PlaneCheck& c : e.faces) {
+      if (c.face == edge) edge_plane = c.detected;
+      if (c.face == leg) leg_plane = c.detected;
+    }
+    EXPECT_NE(edge_plane, leg_plane);
+    ASSERT_FALSE(r.planes.empty());
+    int good_before = 0;
+    for (const PlaneCheck& c : b.faces) {
+      if (c.face != edge && c.face != leg) continue;
+      good_before += c.detected >= 0 && c.angle_deg <= 1.0 && c.coverage >= 0.8 &&
+                     b.purity[static_cast<size_t>(c.detected)] >= 0.98;
+    }
+    failed_before += good_before < 2;
+  }
+  // Without them the step is bridged: the edge strip is lost (merged into a union that fails the
+  // final fit check) or tilted.
+  EXPECT_GE(failed_before, 2);
+}
+
 TEST(Planes, Deterministic) {
   const test::SynthScene scene = test::RoomScene(true);
   const test::SynthFrame f = test::RenderSynth(scene, true, 11);
