@@ -1,5 +1,6 @@
 #include "scene/render_mesh.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -232,7 +233,7 @@ RenderMesh LoadMeshFile(const fs::path& path) {
 RenderMesh BuildRenderMesh(const Shape& shape, uint64_t texture_seed) {
   RenderMesh rm;
   const Material& mat = shape.material;
-  const float tile = static_cast<float>(mat.tile_m);
+  const float tile_m = static_cast<float>(mat.tile_m);
   const Eigen::Vector3f h = (0.5 * shape.size).cast<float>();
   if (shape.type == Shape::Type::kMesh) {
     rm = LoadMeshFile(shape.mesh);
@@ -262,9 +263,27 @@ RenderMesh BuildRenderMesh(const Shape& shape, uint64_t texture_seed) {
     }
     return rm;
   }
+  // A procedural texture spans the whole shape (up to kMaxTiles tiles a side) so its pattern
+  // does not repeat on the surface: a repeating pattern gives identical features a tile apart and
+  // poses a tile off that explain the images as well as the true one.
+  constexpr int kMaxTiles = 8;
+  float tile = tile_m;
+  int tiles = 1;
+  if (mat.kind == Material::Kind::kProcedural) {
+    const float extent = shape.type == Shape::Type::kCylinder
+                             ? std::max(2.f * static_cast<float>(M_PI) * h.x(), 2.f * h.z())
+                         : shape.type == Shape::Type::kSphere
+                             ? 2.f * static_cast<float>(M_PI) * h.x()
+                             : 2.f * h.maxCoeff();
+    tiles = std::clamp(static_cast<int>(std::ceil(extent / tile_m - 1e-4f)), 1, kMaxTiles);
+    tile = tile_m * static_cast<float>(tiles);
+  }
+  auto procedural = [&](uint64_t seed) {
+    return ProceduralTexture(mat, seed, std::min(2048, 512 * tiles), tiles);
+  };
   RenderPart p;
   p.color = mat.color;
-  if (mat.kind == Material::Kind::kProcedural) p.texture = ProceduralTexture(mat, texture_seed);
+  if (mat.kind == Material::Kind::kProcedural) p.texture = procedural(texture_seed);
   if (mat.kind == Material::Kind::kImage) p.texture = LoadTextureRgb(mat.image);
   const Eigen::Vector3f X = Eigen::Vector3f::UnitX(), Y = Eigen::Vector3f::UnitY(),
                         Z = Eigen::Vector3f::UnitZ();
@@ -285,8 +304,8 @@ RenderMesh BuildRenderMesh(const Shape& shape, uint64_t texture_seed) {
         if (mat.kind == Material::Kind::kProcedural && face > 0) {
           RenderPart q;
           q.color = mat.color;
-          q.texture = ProceduralTexture(
-              mat, texture_seed + 0x9E3779B97F4A7C15ull * static_cast<uint64_t>(face));
+          q.texture =
+              procedural(texture_seed + 0x9E3779B97F4A7C15ull * static_cast<uint64_t>(face));
           AddRect(q, c[face], ex[face], ey[face], tile);
           rm.parts.push_back(std::move(q));
         } else {

@@ -30,7 +30,9 @@ struct RenderMesh {
 RenderMesh BuildRenderMesh(const Shape& shape, uint64_t texture_seed);
 
 // Seeded procedural texture (CV_8UC3 RGB, size x size) rich in corners and blobs for SIFT.
-cv::Mat ProceduralTexture(const Material& m, uint64_t seed, int size = 512);
+// tiles > 1: a texture spanning tiles x tiles tiles of the material (size / tiles pixels each)
+// whose pattern does not repeat; size is rounded down to a multiple of tiles.
+cv::Mat ProceduralTexture(const Material& m, uint64_t seed, int size = 512, int tiles = 1);
 
 // Loads an OBJ (with MTL textures/colours) or PLY as render parts in the file's coordinates.
 RenderMesh LoadMeshFile(const std::filesystem::path& path);

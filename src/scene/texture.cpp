@@ -5,7 +5,12 @@
 
 namespace jr {
 
-cv::Mat ProceduralTexture(const Material& m, uint64_t seed, int size) {
+cv::Mat ProceduralTexture(const Material& m, uint64_t seed, int size, int tiles) {
+  // A texture of tiles x tiles tiles, each tile_px pixels, with the pattern density of one tile
+  // everywhere: the pattern never repeats inside it.
+  tiles = std::max(1, tiles);
+  const int tile_px = std::max(8, size / tiles);
+  size = tile_px * tiles;
   Rng rng(seed);
   const cv::Scalar base(m.color[0] * 255, m.color[1] * 255, m.color[2] * 255);
   cv::Mat tex(size, size, CV_8UC3, base);
@@ -15,18 +20,18 @@ cv::Mat ProceduralTexture(const Material& m, uint64_t seed, int size) {
                       std::clamp(base[2] + rng.Uniform(-spread, spread), 0.0, 255.0));
   };
   if (m.pattern == "checker") {
-    const int cells = 8;
-    const int c = size / cells;
+    const int cells = 8 * tiles;
+    const int c = tile_px / 8;
     for (int y = 0; y < cells; ++y)
       for (int x = 0; x < cells; ++x)
         cv::rectangle(tex, cv::Rect(x * c, y * c, c, c), random_color(90), cv::FILLED);
   }
   if (m.pattern == "blobs" || m.pattern == "checker") {
-    const int n = m.pattern == "blobs" ? 260 : 120;
+    const int n = (m.pattern == "blobs" ? 260 : 120) * tiles * tiles;
     for (int i = 0; i < n; ++i) {
       const cv::Point centre(static_cast<int>(rng.UniformInt(static_cast<uint64_t>(size))),
                              static_cast<int>(rng.UniformInt(static_cast<uint64_t>(size))));
-      const double scale = size * std::pow(rng.Uniform(), 2.0) * 0.12 + 3;
+      const double scale = tile_px * std::pow(rng.Uniform(), 2.0) * 0.12 + 3;
       const cv::Scalar col = random_color(140);
       switch (rng.UniformInt(4)) {
         case 0:
@@ -60,7 +65,7 @@ cv::Mat ProceduralTexture(const Material& m, uint64_t seed, int size) {
   }
   // Fine multi-scale noise everywhere (also the whole of the "noise" pattern).
   const double amp = m.pattern == "noise" ? 90.0 : 18.0;
-  for (int octave = 8; octave <= size; octave *= 4) {
+  for (int octave = 8 * tiles; octave <= size; octave *= 4) {
     cv::Mat small(octave, octave, CV_32FC3);
     for (int y = 0; y < octave; ++y)
       for (int x = 0; x < octave; ++x)
