@@ -81,7 +81,8 @@ for s in $scenes; do
   [ -f "$f" ] || { echo "peers-table: no scene $f" >&2; exit 2; }
   key="$(sha256sum < "$f" | cut -c1-16)-${JR_PEERS_FRAMES:-full}"
   dir="$seqroot/$s-${JR_PEERS_FRAMES:-full}"
-  if [ ! -f "$dir/.peers-rendered" ] || [ "$(cat "$dir/.peers-rendered")" != "$key" ]; then
+  if [ "${JR_PEERS_TABLE_ONLY:-0}" != 1 ] && { [ ! -f "$dir/.peers-rendered" ] ||
+      [ "$(cat "$dir/.peers-rendered")" != "$key" ]; }; then
     echo "[info] peers-table: rendering $s" >&2
     frames_arg=()
     [ -n "${JR_PEERS_FRAMES:-}" ] && frames_arg=(--frames "$JR_PEERS_FRAMES")
@@ -95,7 +96,7 @@ done
 # 2. One job per (scene, method): run (or peer) + eval, each timed; shortest scenes first.
 jobfile="$out/jobs.txt"
 : > "$jobfile"
-for s in $(for s in $scenes; do echo "$(wc -l < "${seq[$s]}/rgb.txt") $s"; done | sort -n | cut -d' ' -f2); do
+for s in $(for s in $scenes; do echo "$(cat "${seq[$s]}/rgb.txt" 2>/dev/null | wc -l) $s"; done | sort -n | cut -d' ' -f2); do
   for m in $methods; do echo "$s $m ${seq[$s]} ${cmd[$m]}" >> "$jobfile"; done
 done
 export jr peers out timeout_s
