@@ -3,7 +3,10 @@
 # and builds (Release, -Werror) into build/, runs every GoogleTest through CTest, then the two
 # system tests that need services or a browser: a one-node Slurm cluster running a sharded sweep
 # (scripts/test-slurm.sh) and the HTML report in headless Chromium (scripts/test-report-browser.sh),
-# and last the same CTest suite built with AddressSanitizer + UBSan (scripts/test-asan.sh).
+# then the reliability stages of docs/reliability.md: the mapping and BA-async pipeline tests
+# under ThreadSanitizer (scripts/test-tsan.sh), the libFuzzer targets for a fixed number of
+# executions from a fixed seed (scripts/test-fuzz.sh), and last the same CTest suite built with
+# AddressSanitizer + UBSan (scripts/test-asan.sh).
 # Each stage runs under its own timeout. Usage: scripts/test.sh [ctest args...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,5 +22,7 @@ stage build 2400 bash scripts/build.sh
 stage unit-tests 1800 bash -c "cd build && ctest --output-on-failure --timeout 900 -j${JR_TEST_JOBS:-2} $*"
 stage slurm 900 env JR_BIN="$PWD/build/bin/jointrecon" bash scripts/test-slurm.sh
 stage report-browser 600 bash scripts/test-report-browser.sh build
+stage tsan 1500 bash scripts/test-tsan.sh
+stage fuzz 1200 bash scripts/test-fuzz.sh
 stage asan-ubsan 3000 bash scripts/test-asan.sh
-echo "stages: 5 passed, 0 failed"
+echo "stages: 7 passed, 0 failed"

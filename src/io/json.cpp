@@ -159,6 +159,9 @@ void ApplySetOverride(Json& base, const std::string& assignment) {
   Json over = value;
   size_t end = key.size();
   while (true) {
+    // end == 0: the key starts with '.' (an empty first component; without this check
+    // rfind(., npos) found the same dot again and the loop never ended; fuzz_config found it).
+    JR_CHECK(end > 0, "--set ", assignment, ": empty key component");
     const size_t dot = key.rfind('.', end - 1);
     const std::string part = key.substr(dot == std::string::npos ? 0 : dot + 1,
                                         end - (dot == std::string::npos ? 0 : dot + 1));

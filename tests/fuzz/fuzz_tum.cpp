@@ -1,0 +1,6 @@
+// libFuzzer entry point of harness_tum.h (also replayed by tests/io/fuzz_regression_test.cpp).
+#include "harness_tum.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return jr::fuzz::FuzzTumOne(data, size);
+}
