@@ -7,9 +7,11 @@
 # tests/mapping/async_overlap_test.cpp) and the pipeline tests that run BA async or two
 # front-end threads (tests/pipeline/reliability_test.cpp, end_to_end_test.cpp). Ceres runs
 # single-threaded (bundle_adjustment.cpp); CHOLMOD under it runs OpenMP regions in uninstrumented
-# libgomp, whose false positives are the one suppression (.ci/tsan.supp, with the reason). OpenCV
-# is not instrumented either; its pool synchronises through pthreads, which TSan intercepts.
-# Any report fails the stage (halt_on_error, exit code 66).
+# libgomp, and GDAL (under cv::imread) takes its own locks in both orders: the two suppressions
+# of .ci/tsan.supp, with the reasons. OpenCV's pool is TBB, not instrumented either, so OpenCV
+# runs single-threaded here (OPENCV_FOR_THREADS_NUM=1; the thread-count test keeps it at 1 under
+# TSan and varies only our own front-end thread). Any report fails the stage (halt_on_error,
+# exit code 66).
 # Usage: scripts/test-tsan.sh [extra gtest args...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,6 +29,7 @@ main_bin=${JR_MAIN_BIN:-$PWD/build/bin/jointrecon}
 [[ -x $main_bin ]] || { echo "tsan: $main_bin not built (run scripts/build.sh first)" >&2; exit 1; }
 ln -sf "$(realpath "$main_bin")" build-tsan/bin/jointrecon
 export TSAN_OPTIONS="halt_on_error=1:exitcode=66:second_deadlock_stack=1:history_size=4:suppressions=$PWD/.ci/tsan.supp"
+export OPENCV_FOR_THREADS_NUM=1
 export JR_SOURCE_DIR="$PWD" JR_BIN_DIR="$PWD/build-tsan/bin"
 t1=$SECONDS
 build-tsan/bin/test_mapping "$@"
