@@ -82,10 +82,20 @@ void Describe(PlaneOptions& o, V& v) {
   v("discontinuity", o.discontinuity);
   v("mse_k_sigma", o.mse_k_sigma);
   v("mse_eps_m", o.mse_eps_m);
+  v("block_mse_eps_m", o.block_mse_eps_m);
+  v("block_bend_k_sigma", o.block_bend_k_sigma);
+  v("block_bend_max_span", o.block_bend_max_span);
+  v("block_step_k_sigma", o.block_step_k_sigma);
+  v("block_step_eps_m", o.block_step_eps_m);
   v("max_merge_angle_deg", o.max_merge_angle_deg);
+  v("merge_part_test", o.merge_part_test);
   v("min_plane_pixels", o.min_plane_pixels);
   v("refine", o.refine);
+  v("refine_reach_blocks", o.refine_reach_blocks);
   v("refine_k_sigma", o.refine_k_sigma);
+  v("support_k_sigma", o.support_k_sigma);
+  v("debias_noise", o.debias_noise);
+  v("fit_block_region_only", o.fit_block_region_only);
   v("max_rms_k_sigma", o.max_rms_k_sigma);
   v("rms_eps_m", o.rms_eps_m);
 }
