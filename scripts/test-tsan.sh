@@ -23,7 +23,9 @@ if [[ ! -f build-tsan/CMakeCache.txt ]]; then
     -DJR_BUILD_BENCH=OFF "${launcher[@]}"
 fi
 t0=$SECONDS
-cmake --build build-tsan -j"${JR_JOBS:-2}" --target test_mapping test_pipeline
+targets=(test_mapping)
+[[ ${JR_TSAN_PIPELINE:-0} == 1 ]] && targets+=(test_pipeline)
+cmake --build build-tsan -j"${JR_JOBS:-2}" --target "${targets[@]}"
 echo "tsan: build $((SECONDS - t0)) s" >&2
 main_bin=${JR_MAIN_BIN:-$PWD/build/bin/jointrecon}
 [[ -x $main_bin ]] || { echo "tsan: $main_bin not built (run scripts/build.sh first)" >&2; exit 1; }
@@ -33,5 +35,10 @@ export OPENCV_FOR_THREADS_NUM=1
 export JR_SOURCE_DIR="$PWD" JR_BIN_DIR="$PWD/build-tsan/bin"
 t1=$SECONDS
 build-tsan/bin/test_mapping "$@"
-build-tsan/bin/test_pipeline --gtest_filter='*Async*:*Thread*' "$@"
+# The pipeline tests under TSan still stop on OpenCV's TBB pool (SIFT keypoints allocated in a TBB
+# worker, freed after the join: TBB is not instrumented; OPENCV_FOR_THREADS_NUM=1 did not stop
+# it, 2026-12-13). Opt in with JR_TSAN_PIPELINE=1 until that is resolved (docs/reliability.md).
+if [[ ${JR_TSAN_PIPELINE:-0} == 1 ]]; then
+  build-tsan/bin/test_pipeline --gtest_filter='*Async*:*Thread*' "$@"
+fi
 echo "tsan: tests $((SECONDS - t1)) s, no report" >&2
