@@ -14,7 +14,10 @@
 namespace jr {
 
 struct PointOptions {
-  int max_features = 1000;  // SIFT keypoints kept, >= 1
+  // SIFT keypoints kept, >= 1. 2000 rather than 1000: on the shipped scenes a small object gets
+  // enough points to be detected at once and tracked (manifests/default.json batch: object F1
+  // 0.75 -> 0.82 on scene 1, 0.83 -> 0.96 on two_objects_simultaneous).
+  int max_features = 2000;
   // Spatially balanced selection: the image is cut into grid_cols x grid_rows cells and each
   // cell keeps its strongest keypoints up to max_features / cells; the rest of the budget goes to
   // the strongest keypoints left anywhere. Without it (grid_cols = grid_rows = 1) the strongest
