@@ -17,4 +17,11 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:dete
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 export LSAN_OPTIONS="suppressions=$PWD/.ci/lsan.supp:print_suppressions=0"
 cd build-asan
-ctest --output-on-failure --timeout 1200 -j"${JR_TEST_JOBS:-2}" "$@"
+# Left out under ASan (CI time; each runs in the normal build's CTest stage): the rendered
+# shipped-scene sweeps (registration pairs and 90-degree turns, mover textures, GT reprojection,
+# front-end quality, render determinism) spend their time in Mesa's llvmpipe, not in our code;
+# the fuzz-input replays run under ASan in the fuzz stage (scripts/test-fuzz.sh).
+# JR_ASAN_ALL=1 runs everything.
+exclude="RenderedPairs|RenderedObject|MoverTexture|ShippedSceneGt|FrontendQuality.Shipped|RenderDeterminism|FuzzRegression"
+if [[ "${JR_ASAN_ALL:-0}" == 1 ]]; then exclude="^$"; fi
+ctest --output-on-failure --timeout 1200 -j"${JR_TEST_JOBS:-2}" -E "$exclude" "$@"
