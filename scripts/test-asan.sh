@@ -20,8 +20,10 @@ cd build-asan
 # Left out under ASan (CI time; each runs in the normal build's CTest stage): the rendered
 # shipped-scene sweeps (registration pairs and 90-degree turns, mover textures, GT reprojection,
 # front-end quality, render determinism) spend their time in Mesa's llvmpipe, not in our code;
-# the fuzz-input replays run under ASan in the fuzz stage (scripts/test-fuzz.sh).
+# the fuzz-input replays run under ASan in the fuzz stage (scripts/test-fuzz.sh); the fault and
+# determinism suites (BatchFaults, Reliability: kill/resume, disk full, 1 vs 2 threads) spend their
+# time re-running whole batches and pipelines, whose code the other ASan tests already cover.
 # JR_ASAN_ALL=1 runs everything.
-exclude="RenderedPairs|RenderedObject|MoverTexture|ShippedSceneGt|FrontendQuality.Shipped|RenderDeterminism|FuzzRegression"
+exclude="RenderedPairs|RenderedObject|MoverTexture|ShippedSceneGt|FrontendQuality.Shipped|RenderDeterminism|FuzzRegression|BatchFaults|Reliability\\."
 if [[ "${JR_ASAN_ALL:-0}" == 1 ]]; then exclude="^$"; fi
 ctest --output-on-failure --timeout 1200 -j"${JR_TEST_JOBS:-2}" -E "$exclude" "$@"
