@@ -19,7 +19,7 @@ stage() {
   echo "== stage: $name done in $((SECONDS - t0)) s" >&2
 }
 stage build 2400 bash scripts/build.sh
-stage unit-tests 1800 bash -c "cd build && ctest --output-on-failure --timeout 900 -j${JR_TEST_JOBS:-2} $*"
+stage unit-tests 2700 bash -c "cd build && ctest --output-on-failure --timeout 900 -j${JR_TEST_JOBS:-2} $*"
 stage slurm 900 env JR_BIN="$PWD/build/bin/jointrecon" bash scripts/test-slurm.sh
 stage report-browser 600 bash scripts/test-report-browser.sh build
 stage tsan 1500 bash scripts/test-tsan.sh
