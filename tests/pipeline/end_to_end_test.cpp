@@ -12,13 +12,16 @@
 #include "pipeline/config.h"
 #include "pipeline/run.h"
 #include "support/test_util.h"
+#include "tests/pipeline/pipeline_test_util.h"
 
 namespace jr {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string Bin() { return (test::BinDir() / "jointrecon").string(); }
+using test::Bin;
+using test::Eval;
+using test::RunOn;
 
 void Render(const std::string& scene, int frames, const fs::path& out) {
   std::string log;
@@ -26,28 +29,6 @@ void Render(const std::string& scene, int frames, const fs::path& out) {
                           (test::SourceDir() / "scenes" / (scene + ".json")).string() + " --out " +
                           out.string() + " --frames " + std::to_string(frames) + " --force 2>&1";
   ASSERT_EQ(test::RunCommand(cmd, &log), 0) << log;
-}
-
-RunSummary RunOn(const fs::path& seq, const fs::path& out, std::vector<std::string> sets = {}) {
-  ResolvedConfig rc = ResolvePipelineConfig("", sets);
-  rc.options.vocabulary = (test::SourceDir() / "scenes/vocab/default_k64.vocab").string();
-  RunOptions ro;
-  ro.out_dir = out;
-  ro.overwrite = true;
-  ro.seed = 5;
-  ro.config = rc.json;
-  ro.pipeline = rc.options;
-  ro.progress = false;
-  return RunPipeline(Sequence::Open(seq), ro);
-}
-
-Json Eval(const fs::path& run, const fs::path& seq) {
-  std::string log;
-  EXPECT_EQ(
-      test::RunCommand(Bin() + " eval " + run.string() + " --gt " + seq.string() + " 2>&1", &log),
-      0)
-      << log;
-  return LoadJsonFile(run / "metrics.json");
 }
 
 class EndToEnd : public ::testing::Test {

@@ -1,0 +1,44 @@
+#pragma once
+// Shared by the pipeline tests: the jointrecon binary, a pipeline run through the library
+// (RunPipeline, what `jointrecon run` calls; seed 5, the committed vocabulary), and its score
+// by `jointrecon eval`.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "io/json.h"
+#include "io/sequence.h"
+#include "pipeline/config.h"
+#include "pipeline/run.h"
+#include "support/test_util.h"
+
+namespace jr::test {
+
+inline std::string Bin() { return (BinDir() / "jointrecon").string(); }
+
+inline RunSummary RunOn(const std::filesystem::path& seq, const std::filesystem::path& out,
+                        std::vector<std::string> sets = {}) {
+  ResolvedConfig rc = ResolvePipelineConfig("", sets);
+  rc.options.vocabulary = (SourceDir() / "scenes/vocab/default_k64.vocab").string();
+  RunOptions ro;
+  ro.out_dir = out;
+  ro.overwrite = true;
+  ro.seed = 5;
+  ro.config = rc.json;
+  ro.pipeline = rc.options;
+  ro.progress = false;
+  return RunPipeline(Sequence::Open(seq), ro);
+}
+
+// Scores RUN against SEQ with `jointrecon eval` (expects exit 0) and returns metrics.json.
+inline Json Eval(const std::filesystem::path& run, const std::filesystem::path& seq) {
+  std::string log;
+  EXPECT_EQ(RunCommand(Bin() + " eval " + run.string() + " --gt " + seq.string() + " 2>&1", &log),
+            0)
+      << log;
+  return LoadJsonFile(run / "metrics.json");
+}
+
+}  // namespace jr::test
