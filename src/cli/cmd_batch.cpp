@@ -34,7 +34,7 @@ int CmdBatch(int argc, char** argv) {
   p.Option("shard", "i/N", "run only shard i of N (0-based); results in DIR/shards/i-of-N/");
   p.Flag("resume", "keep verified ok rows of DIR, rerun failed and missing runs");
   p.Option("timeout", "S", "seconds per run (run + eval); the group is killed after it");
-  p.Option("set", "KEY=VALUE", "config override on top of the manifest (repeatable)", true);
+  p.Option("set", "KEY=VALUE", "config override on top of the manifest", true);
   p.Option("cache", "DIR",
            "rendered-scene cache (default: the manifest's cache_dir, else DIR/cache)");
   p.Option("emit-slurm", "FILE", "write an sbatch array script instead of running");

@@ -67,7 +67,7 @@ int CmdFescore(int argc, char** argv) {
               "segments, 3D points against\nthe noise-free depth, VLAD recall@1/3/5 of object "
               "segments among the earlier frames'\nsegments. Prints a table ('!' marks a missed "
               "criterion) and writes JSON.");
-  p.Option("scene", "SCENE.json", "scene description (repeatable)", true);
+  p.Option("scene", "SCENE.json", "scene description", true);
   p.Option("out", "FILE.json", "JSON report");
   p.Option("vocab", "FILE", "VLAD vocabulary (default: none, no VLAD recall)");
   p.Option("frames", "N", "render only the first N frames (default: all)");
@@ -120,8 +120,8 @@ int CmdFescore(int argc, char** argv) {
     const Sequence noisy = Sequence::Open(noisy_dir), clean = Sequence::Open(clean_dir);
     const Intrinsics intr = noisy.info().intrinsics;
     const eval::FrontendFn frontend = [&](const RgbdFrame& f, double* plane_ms) {
-      FrontendResult r = ExtractFrameFeatures(f.rgb, f.depth, intr, options,
-                                              vocab.k() > 0 ? &vocab : nullptr);
+      FrontendResult r =
+          ExtractFrameFeatures(f.rgb, f.depth, intr, options, vocab.k() > 0 ? &vocab : nullptr);
       if (plane_ms) *plane_ms = r.timings.planes_ms;
       return std::move(r.features);
     };

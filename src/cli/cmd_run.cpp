@@ -53,7 +53,7 @@ int CmdRun(int argc, char** argv) {
   p.Positional("SEQ", "sequence folder");
   p.Option("out", "RUN", "output run folder (must not exist unless --force)");
   p.Option("config", "C", "JSON config merged over the defaults");
-  p.Option("set", "k=v", "override one config value, e.g. ba.mode=off (repeatable)", true);
+  p.Option("set", "k=v", "override one config value, e.g. ba.mode=off", true);
   p.Option("seed", "S", "random seed (default 0)");
   p.Option("frames", "N", "process only the first N frames");
   p.Option("init-object-mask", "PNG", "same as --set init.object_mask=PNG");

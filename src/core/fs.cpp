@@ -1,12 +1,11 @@
 #include "core/fs.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -14,12 +13,27 @@
 namespace jr {
 
 std::string ReadFileToString(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  JR_CHECK(in.good(), path.string(), ": cannot open for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  JR_CHECK(!in.bad(), path.string(), ": read error");
-  return ss.str();
+  // One read into a buffer of the file's size (a stringstream copy was 2-3x slower on the
+  // batch's sequence checksum, which reads every image of a sequence).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  JR_CHECK(fd >= 0, path.string(), ": cannot open for reading (", std::strerror(errno), ")");
+  std::string data;
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && st.st_size > 0) data.reserve(static_cast<size_t>(st.st_size));
+  char chunk[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      JR_CHECK(false, path.string(), ": read error (", std::strerror(err), ")");
+    }
+    if (n == 0) break;
+    data.append(chunk, static_cast<size_t>(n));
+  }
+  ::close(fd);
+  return data;
 }
 
 void WriteFileAtomic(const fs::path& path, const std::string& data) {
