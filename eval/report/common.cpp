@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/strings.h"
+#include "io/image.h"
 
 namespace jr::report {
 
@@ -65,8 +66,7 @@ std::string HtmlEscape(const std::string& s) {
 std::string WritePng(const fs::path& out_dir, const std::string& rel, const cv::Mat& image) {
   const fs::path p = out_dir / rel;
   fs::create_directories(p.parent_path());
-  JR_CHECK(cv::imwrite(p.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 3}),
-           "report: cannot write ", p.string());
+  WriteImage(p, image, {cv::IMWRITE_PNG_COMPRESSION, 3});
   return rel;
 }
 

@@ -11,6 +11,7 @@
 #include "core/fs.h"
 #include "core/rng.h"
 #include "frontend/frontend.h"
+#include "io/image.h"
 #include "io/json.h"
 #include "io/sequence.h"
 
@@ -161,13 +162,11 @@ int CmdInspect(int argc, char** argv) {
   WriteFileAtomic(dir.path() / "features.json",
                   DumpJson(FeaturesToJson(r, static_cast<int>(frame), seq.dir().string())));
   const cv::Mat overlay = Overlay(f.rgb, r.features);
-  JR_CHECK(cv::imwrite((dir.path() / "overlay.png").string(), overlay),
-           (dir.path() / "overlay.png").string(), ": cannot write");
+  WriteImage(dir.path() / "overlay.png", overlay);
   if (!r.features.segment_labels.empty()) {
     cv::Mat seg16;
     r.features.segment_labels.convertTo(seg16, CV_16U, 1.0, 1.0);
-    JR_CHECK(cv::imwrite((dir.path() / "segments.png").string(), seg16),
-             (dir.path() / "segments.png").string(), ": cannot write");
+    WriteImage(dir.path() / "segments.png", seg16);
   }
   dir.Commit();
   int n3 = 0;

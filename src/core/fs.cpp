@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -34,6 +35,22 @@ std::string ReadFileToString(const fs::path& path) {
   }
   ::close(fd);
   return data;
+}
+
+std::string WriteFailureReason(const fs::path& path) {
+  const int err = errno;
+  struct statvfs vfs {};
+  const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  if (::statvfs(dir.c_str(), &vfs) == 0) {
+    const unsigned long long free_b = static_cast<unsigned long long>(vfs.f_bavail) *
+                                      static_cast<unsigned long long>(vfs.f_frsize);
+    // An image writer buffers about 64 KiB; less than 1 MiB left means the disk is the cause.
+    if (free_b < (1ull << 20))
+      return " (no space left on device: " + std::to_string(free_b / 1024) +
+             " KiB free on its filesystem)";
+  }
+  if (err != 0) return std::string(" (") + std::strerror(err) + ")";
+  return "";
 }
 
 void WriteFileAtomic(const fs::path& path, const std::string& data) {

@@ -15,6 +15,11 @@ std::string ReadFileToString(const fs::path& path);
 // Throws jr::Error naming the file on failure (e.g. disk full) and leaves no partial file.
 void WriteFileAtomic(const fs::path& path, const std::string& data);
 
+// Why a write to path may have failed when the writer (e.g. cv::imwrite) says only that it did:
+// " (no space left on device: N KiB free on its filesystem)" when the filesystem is (nearly) full,
+// else " (<strerror(errno)>)" when errno is set, else "". For appending to an error message.
+std::string WriteFailureReason(const fs::path& path);
+
 // An output folder written under a temporary sibling name and renamed into place by Commit().
 // If Commit() is never called (an exception, a crash) the temporary folder is removed by the
 // destructor, or left with a ".partial-" prefix that a later run ignores and replaces.

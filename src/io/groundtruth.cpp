@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "io/image.h"
 #include "io/tum.h"
 
 namespace jr {
@@ -78,7 +79,7 @@ void SequenceWriter::AddFrame(double timestamp, const cv::Mat& bgr, const cv::Ma
   const std::vector<int> png = {cv::IMWRITE_PNG_COMPRESSION, 1};
   auto write = [&](const std::string& sub, const cv::Mat& img) {
     const fs::path p = dir_ / sub / name;
-    JR_CHECK(cv::imwrite(p.string(), img, png), p.string(), ": cannot write image (disk full?)");
+    WriteImage(p, img, png);
   };
   write("rgb", bgr);
   write("depth", depth16);

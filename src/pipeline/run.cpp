@@ -14,6 +14,7 @@
 #include "core/progress.h"
 #include "core/timer.h"
 #include "geometry/mesh.h"
+#include "io/image.h"
 #include "io/ply.h"
 #include "io/tum.h"
 #include "pipeline/pipeline.h"
@@ -143,8 +144,7 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
     if (!out.label_image.empty()) {
       char name[32];
       std::snprintf(name, sizeof name, "%06d.png", i);
-      JR_CHECK(cv::imwrite((dir / "labels" / name).string(), out.label_image),
-               "cannot write " + (dir / "labels" / name).string());
+      WriteImage(dir / "labels" / name, out.label_image);
     }
     for (const auto& [m, s] : out.stats) {
       stats_csv << i << "," << m << "," << s.keyframes << "," << s.point_landmarks << ","

@@ -4,6 +4,7 @@
 // error that leaves no run folder, and an existing run folder is never replaced without --force.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/core/utility.hpp>
@@ -177,12 +178,10 @@ TEST_F(Reliability, AnExistingRunFolderIsNeverReplacedWithoutForce) {
 
 // Disk full, simulated with RLIMIT_FSIZE (8 KiB per file): `jointrecon run` and `jointrecon
 // render` must fail and leave no output folder (whole or absent); the hidden .partial-* staging
-// folder of a process killed by the signal may stay.
-// Limitation found on 2026-12-13: with SIGXFSZ ignored a write past the limit fails with EFBIG,
-// but the LLVM inside Mesa (linked into the CLI) installs its own SIGXFSZ handler and re-raises
-// it, so the process dies of SIGXFSZ instead of exiting 1 with the file named. A real full disk
-// (ENOSPC) sends no signal; the clear-error half is DISABLED_ below until it runs on a small
-// filesystem (tmpfs) instead of a file-size limit.
+// folder of a process killed by the signal may stay. With SIGXFSZ ignored a write past the limit
+// would fail with EFBIG, but the LLVM inside Mesa (linked into the CLI) installs its own SIGXFSZ
+// handler and re-raises it, so here the process dies of the signal; the clear error is checked on
+// a really full filesystem (ENOSPC, no signal) by DiskFullOnASmallTmpfsIsAClearError below.
 void FailWithFullDisk(const fs::path& tmp, bool expect_clear_error) {
   const std::string limit = "trap '' XFSZ; ulimit -f 8; ";
   const fs::path run = tmp / "full_run", seq = tmp / "full_seq";
@@ -218,8 +217,43 @@ void FailWithFullDisk(const fs::path& tmp, bool expect_clear_error) {
 }
 
 TEST_F(Reliability, DiskFullLeavesNoOutputFolder) { FailWithFullDisk(tmp_->path(), false); }
-TEST_F(Reliability, DISABLED_DiskFullIsAClearErrorNamingTheFile) {
-  FailWithFullDisk(tmp_->path(), true);
+// A really full disk: a 16 KiB tmpfs mounted in a private mount namespace (`unshare -rm`: no
+// mount is left behind and no root is needed where user namespaces are allowed). `run` and
+// `render` into it must exit 1 with a message naming the file and the full disk, and leave the
+// filesystem empty (the staging folder is removed on the error path).
+TEST_F(Reliability, DiskFullOnASmallTmpfsIsAClearError) {
+  const fs::path mnt = tmp_->path() / "tmpfs";
+  fs::create_directories(mnt);
+  std::string probe;
+  if (test::RunCommand(
+          "unshare -rm sh -c 'mount -t tmpfs -o size=16k tmpfs " + mnt.string() + "' 2>&1",
+          &probe) != 0)
+    GTEST_SKIP() << "cannot mount a tmpfs in a private namespace here: " << probe;
+  const fs::path run = mnt / "run", seq = mnt / "seq";
+  const std::string render = Bin() + " render " +
+                             (test::SourceDir() / "scenes" / "static_only.json").string() +
+                             " --out " + seq.string() + " --frames 2 --quiet 2>&1";
+  const std::string script = "mount -t tmpfs -o size=16k tmpfs " + mnt.string() + " || exit 9; " +
+                             RunCmd(SeqIn(tmp_->path()), run, "--frames 3") +
+                             "; echo \"rc_run=$?\"; " + render + "; echo \"rc_render=$?\"; " +
+                             "echo left:; ls -A " + mnt.string();
+  std::string log;
+  ASSERT_EQ(test::RunCommand("unshare -rm bash -c '" + script + "' 2>&1", &log), 0) << log;
+  EXPECT_NE(log.find("rc_run=1"), std::string::npos) << log;
+  EXPECT_NE(log.find("rc_render=1"), std::string::npos) << log;
+  // Both name the file under their output's staging folder and say the disk is full.
+  EXPECT_NE(log.find(".partial-run"), std::string::npos) << log;
+  EXPECT_NE(log.find(".partial-seq"), std::string::npos) << log;
+  std::string lower = log;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  size_t full = 0;
+  for (size_t at = lower.find("no space left on device"); at != std::string::npos;
+       at = lower.find("no space left on device", at + 1))
+    ++full;
+  EXPECT_GE(full, 2u) << log;
+  // Nothing is left on the full filesystem: no run or sequence folder, whole or partial.
+  const std::string left = log.substr(log.find("left:") + 5);
+  EXPECT_EQ(left.find_first_not_of(" \n"), std::string::npos) << "left behind:" << left;
 }
 
 }  // namespace
