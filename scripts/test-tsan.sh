@@ -9,9 +9,10 @@
 # single-threaded (bundle_adjustment.cpp); CHOLMOD under it runs OpenMP regions in uninstrumented
 # libgomp, and GDAL (under cv::imread) takes its own locks in both orders: the two suppressions
 # of .ci/tsan.supp, with the reasons. OpenCV's pool is TBB, not instrumented either, so OpenCV
-# runs single-threaded here (OPENCV_FOR_THREADS_NUM=1; the thread-count test keeps it at 1 under
-# TSan and varies only our own front-end thread). Any report fails the stage (halt_on_error,
-# exit code 66).
+# runs serially in the pipeline tests (cv::setNumThreads(1) before any test,
+# tests/pipeline/tsan_opencv_serial.cpp; the thread-count test varies only our own front-end
+# thread there). Any report fails the stage (halt_on_error, exit code 66).
+# JR_TSAN_PIPELINE=0 leaves the pipeline tests out (about 5 min of the stage).
 # Usage: scripts/test-tsan.sh [extra gtest args...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,7 +25,7 @@ if [[ ! -f build-tsan/CMakeCache.txt ]]; then
 fi
 t0=$SECONDS
 targets=(test_mapping)
-[[ ${JR_TSAN_PIPELINE:-0} == 1 ]] && targets+=(test_pipeline)
+[[ ${JR_TSAN_PIPELINE:-1} == 1 ]] && targets+=(test_pipeline)
 cmake --build build-tsan -j"${JR_JOBS:-2}" --target "${targets[@]}"
 echo "tsan: build $((SECONDS - t0)) s" >&2
 main_bin=${JR_MAIN_BIN:-$PWD/build/bin/jointrecon}
@@ -35,10 +36,9 @@ export OPENCV_FOR_THREADS_NUM=1
 export JR_SOURCE_DIR="$PWD" JR_BIN_DIR="$PWD/build-tsan/bin"
 t1=$SECONDS
 build-tsan/bin/test_mapping "$@"
-# The pipeline tests under TSan still stop on OpenCV's TBB pool (SIFT keypoints allocated in a TBB
-# worker, freed after the join: TBB is not instrumented; OPENCV_FOR_THREADS_NUM=1 did not stop
-# it, 2026-12-13). Opt in with JR_TSAN_PIPELINE=1 until that is resolved (docs/reliability.md).
-if [[ ${JR_TSAN_PIPELINE:-0} == 1 ]]; then
+# The pipeline tests that run BA async (overlapping tracking, merging mid-run) or two front-end
+# threads.
+if [[ ${JR_TSAN_PIPELINE:-1} == 1 ]]; then
   build-tsan/bin/test_pipeline --gtest_filter='*Async*:*Thread*' "$@"
 fi
 echo "tsan: tests $((SECONDS - t1)) s, no report" >&2

@@ -22,7 +22,7 @@ stage build 2400 bash scripts/build.sh
 stage unit-tests 2700 bash -c "cd build && ctest --output-on-failure --timeout 900 -j${JR_TEST_JOBS:-2} $*"
 stage slurm 900 env JR_BIN="$PWD/build/bin/jointrecon" bash scripts/test-slurm.sh
 stage report-browser 600 bash scripts/test-report-browser.sh build
-stage tsan 1500 bash scripts/test-tsan.sh
+stage tsan 2400 bash scripts/test-tsan.sh
 stage fuzz 1200 bash scripts/test-fuzz.sh
 stage asan-ubsan 3000 bash scripts/test-asan.sh
 echo "stages: 7 passed, 0 failed"

@@ -217,10 +217,28 @@ Json BatchJson(const BatchPlan& plan, const BatchOptions& o) {
 }
 
 // DIR/batch.json ties the folder to one manifest: a different manifest is refused.
+// A folder that is not a batch folder is never written into: it may hold someone's files (a
+// results.csv of another tool). Empty folders are fine (mktemp -d); "cache" (the default scene
+// cache, made before batch.json) and batch.json.tmp.* are what a concurrent shard or a batch
+// stopped before batch.json leaves. Checked before anything is made.
+void CheckOutFolder(const fs::path& out_dir) {
+  const fs::path out = fs::absolute(out_dir);
+  const fs::path bj = out / "batch.json";
+  if (!fs::exists(bj) && fs::is_directory(out)) {
+    for (const auto& e : fs::directory_iterator(out)) {
+      const std::string name = e.path().filename().string();
+      JR_CHECK(name == "cache" || name.rfind("batch.json.tmp.", 0) == 0, out.string(),
+               " exists and is not a batch folder (no batch.json; it holds ", name,
+               "); use another --out, or an empty folder");
+    }
+  }
+  JR_CHECK(!fs::exists(out) || fs::is_directory(out), out.string(), " exists and is not a folder");
+}
+
 void EnsureBatchJson(const BatchPlan& plan, const BatchOptions& o) {
   const fs::path out = fs::absolute(o.out_dir);
-  fs::create_directories(out);
   const fs::path bj = out / "batch.json";
+  fs::create_directories(out);
   if (fs::exists(bj)) {
     const Json j = LoadJsonFile(bj);
     const std::string fp = j.value("fingerprint", std::string());
@@ -413,6 +431,7 @@ BatchPlan PrepareBatchPlan(const BatchOptions& o) {
 
 BatchResult RunBatch(const BatchOptions& o) {
   Timer timer;
+  CheckOutFolder(o.out_dir);
   const BatchPlan plan = PrepareBatchPlan(o);
   const fs::path out = fs::absolute(o.out_dir);
   EnsureBatchJson(plan, o);
@@ -610,6 +629,7 @@ std::string ShellQuote(const std::string& s) {
 }  // namespace
 
 int EmitSlurmScript(const BatchOptions& o, const SlurmOptions& slurm, const fs::path& script) {
+  CheckOutFolder(o.out_dir);
   const BatchPlan plan = PrepareBatchPlan(o);
   EnsureBatchJson(plan, o);
   const fs::path out = fs::absolute(o.out_dir);

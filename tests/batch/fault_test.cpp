@@ -151,6 +151,30 @@ TEST_F(BatchFaults, AnExistingBatchFolderIsNotOverwrittenWithoutResume) {
   EXPECT_EQ(test::ReadFile(Dir() / "ref" / "results.csv"), csv);
 }
 
+// A folder that is not a batch folder (no batch.json) but holds files is never written into,
+// with or without --resume: its files stay as they were and nothing is added. An empty folder is
+// a fine --out.
+TEST_F(BatchFaults, AFolderThatIsNotABatchFolderIsNotWrittenInto) {
+  const fs::path other = Dir() / "not_a_batch";
+  fs::create_directories(other);
+  test::WriteFile(other / "results.csv", "someone else's table\n");
+  for (const std::string extra : {"", "--resume"}) {
+    std::string log;
+    EXPECT_EQ(Batch(other, "", extra, &log), 1) << log;
+    EXPECT_NE(log.find("is not a batch folder"), std::string::npos) << log;
+    EXPECT_NE(log.find(other.string()), std::string::npos) << log;
+    EXPECT_EQ(test::ReadFile(other / "results.csv"), "someone else's table\n");
+    size_t entries = 0;
+    for (auto it = fs::directory_iterator(other); it != fs::directory_iterator(); ++it) ++entries;
+    EXPECT_EQ(entries, 1u) << "the batch added files to " << other;
+  }
+  const fs::path empty = Dir() / "empty_out";
+  fs::create_directories(empty);
+  std::string log;
+  EXPECT_EQ(Batch(empty, "", "", &log), 0) << log;
+  EXPECT_TRUE(fs::exists(empty / "results.jsonl"));
+}
+
 // Disk full: the batch and its runs get RLIMIT_FSIZE (ulimit -f, 1024-byte blocks; SIGXFSZ
 // ignored, so a write past the limit fails with EFBIG) below the largest file a run writes. The
 // batch must exit 1, say why (the file named), keep only whole rows and never an ok row without
