@@ -1,14 +1,28 @@
-// End-to-end pipeline speed per shipped scene (issue 6, "Speed and memory"): frames per second
-// at 640x480 with the default config and the fast preset, BA async, per-stage mean ms as
-// counters. Each scene is rendered once (noise on) into $TMPDIR/jr_bench_pipeline/<scene> and its
-// frames are loaded into memory before timing, so disk reads are not measured.
+// End-to-end pipeline speed per shipped scene (issues 6 and 9, "Speed and memory"): frames per
+// second at 640x480 with the default config and the fast preset, BA async and sync, one and two
+// threads (frontend.num_threads and OpenCV's pool, cv::setNumThreads). Counters: fps (wall),
+// ms per frame median / p95, per-stage median / p95 ms, CPU ms per frame (user + system of the
+// whole process, so the BA thread counts), and rss_growth_mb (the largest resident set after a
+// frame minus the resident set before the first, i.e. what the pipeline holds; the frames of
+// every scene are already in memory). Each scene is rendered once (noise on) into
+// $TMPDIR/jr_bench_pipeline/<scene> (rendered again when its renderer version is not the current
+// one) and its frames are loaded into memory before timing, so disk reads are not measured.
 //   JR_BENCH_FRAMES=N limits the frames per scene (default 60).
+// Arguments: scene index, preset (0 default, 1 fast), BA (0 async, 1 sync), threads (1 or 2).
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <opencv2/core/utility.hpp>
 
+#include "core/fs.h"
+#include "io/hash.h"
+#include "io/json.h"
 #include "io/sequence.h"
 #include "pipeline/config.h"
 #include "pipeline/pipeline.h"
@@ -37,7 +51,16 @@ const std::vector<jr::RgbdFrame>& Frames(const std::string& scene, jr::Intrinsic
   auto it = cache.find(scene);
   if (it == cache.end()) {
     const fs::path dir = fs::temp_directory_path() / "jr_bench_pipeline" / scene;
-    if (!fs::exists(dir / "sequence.json")) {
+    bool current = false;
+    if (fs::exists(dir / "sequence.json")) {
+      const jr::Json j = jr::LoadJsonFile(dir / "sequence.json");
+      const fs::path scene_file = jr::test::SourceDir() / "scenes" / (scene + ".json");
+      current =
+          j.contains("source") && j["source"].value("renderer", "") == jr::kRendererVersion &&
+          j["source"].value("scene_hash", "") == jr::HashHex(jr::ReadFileToString(scene_file)) &&
+          jr::Sequence::Open(dir).NumFrames() >= BenchFrames();
+    }
+    if (!current) {
       jr::RenderOptions opt;
       opt.frames = BenchFrames();
       opt.overwrite = true;
@@ -55,40 +78,94 @@ const std::vector<jr::RgbdFrame>& Frames(const std::string& scene, jr::Intrinsic
   return it->second.second;
 }
 
+double CpuSeconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+double RssMb() {
+  std::ifstream in("/proc/self/statm");
+  long pages_total = 0, pages_resident = 0;
+  in >> pages_total >> pages_resident;
+  return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) /
+         (1024.0 * 1024.0);
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(pos);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
 void BM_Pipeline(benchmark::State& state) {
   const std::string scene = kScenes[state.range(0)];
   const bool fast = state.range(1) != 0;
+  const bool sync = state.range(2) != 0;
+  const int threads = static_cast<int>(state.range(3));
   jr::Intrinsics intr;
   const auto& frames = Frames(scene, &intr);
-  std::vector<std::string> sets = {"ba.mode=async"};
+  std::vector<std::string> sets = {sync ? "ba.mode=sync" : "ba.mode=async",
+                                   "frontend.num_threads=" + std::to_string(threads)};
   if (fast) sets.push_back("frontend.points.upsample=false");
   jr::ResolvedConfig rc = jr::ResolvePipelineConfig("", sets);
   const jr::Vocabulary vocab =
       jr::LoadVocabulary(jr::test::SourceDir() / "scenes/vocab/default_k64.vocab");
-  std::map<std::string, double> stage_ms;
+  const int threads_before = cv::getNumThreads();
+  cv::setNumThreads(threads);
+  std::map<std::string, std::vector<double>> stage_ms;
+  std::vector<double> frame_ms;
   int64_t processed = 0;
+  double cpu_s = 0.0, rss_growth = 0.0;
   for (auto _ : state) {
+    const double rss0 = RssMb(), cpu0 = CpuSeconds();
     jr::Pipeline pipe(rc.options, intr, &vocab, 0);
     for (size_t i = 0; i < frames.size(); ++i) {
       const jr::FrameOutput out =
           pipe.ProcessFrame(static_cast<int>(i), i / 30.0, frames[i].rgb, frames[i].depth);
-      for (const auto& [name, ms] : out.timings_ms) stage_ms[name] += ms;
+      double total = 0.0;
+      for (const auto& [name, ms] : out.timings_ms) {
+        stage_ms[name].push_back(ms);
+        total += ms;
+      }
+      frame_ms.push_back(total);
+      rss_growth = std::max(rss_growth, RssMb() - rss0);
       ++processed;
     }
     pipe.Finish();
+    cpu_s += CpuSeconds() - cpu0;
   }
-  state.SetLabel(scene + (fast ? " fast" : " default"));
+  cv::setNumThreads(threads_before);
+  state.SetLabel(scene + (fast ? " fast" : " default") + (sync ? " sync" : " async") + " " +
+                 std::to_string(threads) + "t");
+  const double n = static_cast<double>(std::max<int64_t>(1, processed));
   state.counters["fps"] =
       benchmark::Counter(static_cast<double>(processed), benchmark::Counter::kIsRate);
-  for (const auto& [name, ms] : stage_ms) {
-    state.counters[name + "_ms"] = ms / static_cast<double>(std::max<int64_t>(1, processed));
+  state.counters["frame_median_ms"] = Percentile(frame_ms, 0.5);
+  state.counters["frame_p95_ms"] = Percentile(frame_ms, 0.95);
+  state.counters["cpu_ms_per_frame"] = 1000.0 * cpu_s / n;
+  state.counters["rss_growth_mb"] = rss_growth;
+  for (const auto& [name, v] : stage_ms) {
+    state.counters[name + "_median_ms"] = Percentile(v, 0.5);
+    state.counters[name + "_p95_ms"] = Percentile(v, 0.95);
   }
 }
-BENCHMARK(BM_Pipeline)
-    ->ArgsProduct({{0, 1, 2, 3, 4, 5}, {0, 1}})
-    ->Unit(benchmark::kSecond)
-    ->Iterations(1)
-    ->UseRealTime();
+
+// Every scene: default and fast preset with BA async and two threads (the configuration of the
+// fps targets), and the default preset with BA sync and with one thread.
+void Variants(benchmark::internal::Benchmark* b) {
+  for (int s = 0; s < 6; ++s) {
+    b->Args({s, 0, 0, 2});
+    b->Args({s, 1, 0, 2});
+    b->Args({s, 0, 1, 2});
+    b->Args({s, 0, 0, 1});
+  }
+}
+BENCHMARK(BM_Pipeline)->Apply(Variants)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 }  // namespace
 

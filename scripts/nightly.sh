@@ -7,7 +7,10 @@
 # Environment: JR_NIGHTLY_MANIFEST (default manifests/default.json), JR_NIGHTLY_BASELINE
 # (default results/baseline), JR_NIGHTLY_JOBS (default 2), JR_NIGHTLY_CACHE (default out/cache),
 # JR_NIGHTLY_NO_BUILD=1 to use an existing build/, JR_BIN (default build/bin/jointrecon),
-# JR_NIGHTLY_COMPARE_ARGS (e.g. --no-runtime when the baseline came from another machine).
+# JR_NIGHTLY_COMPARE_ARGS (e.g. --no-runtime when the baseline came from another machine),
+# JR_NIGHTLY_PERF=0 to skip the end-to-end benchmark (build/bin/bench_pipeline, about 6 min idle)
+# and its gate against results/perf/bench_pipeline.json (scripts/perf-gate.py, fps within
+# JR_NIGHTLY_PERF_TOL, default 0.3 relative; Debian's compare.py table beside it when installed).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 report="${1:-out/nightly/$(date -u +%Y-%m-%d)}"
@@ -48,15 +51,44 @@ else
   echo "nightly: no baseline at $baseline (make one: docs/batch.md)" | tee "$report/compare.txt"
 fi
 
+perf_rc=0
+if [ "${JR_NIGHTLY_PERF:-1}" != 0 ]; then
+  bench_bin="$(dirname "$bin")/bench_pipeline"
+  if [ -x "$bench_bin" ] && [ -f results/perf/bench_pipeline.json ]; then
+    "$bench_bin" --benchmark_out="$report/bench_pipeline.json" --benchmark_out_format=json \
+      > "$report/bench_pipeline.txt" 2>&1
+    perf_rc=$?
+    if [ "$perf_rc" -eq 0 ]; then
+      /usr/bin/python3 scripts/perf-gate.py results/perf/bench_pipeline.json \
+        "$report/bench_pipeline.json" --tolerance "${JR_NIGHTLY_PERF_TOL:-0.3}" \
+        > "$report/perf_gate.txt" 2>&1
+      perf_rc=$?
+      cat "$report/perf_gate.txt"
+      if [ -f /usr/share/benchmark/compare.py ]; then
+        /usr/bin/python3 /usr/share/benchmark/compare.py --no-color benchmarks \
+          results/perf/bench_pipeline.json "$report/bench_pipeline.json" \
+          > "$report/perf_compare.txt" 2>&1 || true
+      fi
+    else
+      echo "nightly: bench_pipeline failed (see $report/bench_pipeline.txt)" >&2
+    fi
+  else
+    echo "nightly: no $bench_bin or results/perf/bench_pipeline.json; performance not gated" |
+      tee "$report/perf_gate.txt"
+  fi
+fi
+
 status=0
 [ "$batch_rc" -ne 0 ] && status=1
 [ "$compare_rc" -ne 0 ] && status=1
+[ "$perf_rc" -ne 0 ] && status=1
 {
   echo "# Nightly $(date -u +%Y-%m-%d)"
   cat "$report/provenance.txt"
   echo
   echo "batch exit code: $batch_rc (non-zero: a run failed, see batch/job.log)"
   echo "compare exit code: $compare_rc (1: regression beyond tolerance)"
+  echo "perf gate exit code: $perf_rc (1: an end-to-end benchmark slower than results/perf beyond tolerance)"
   echo "verdict: $([ $status -eq 0 ] && echo PASS || echo FAIL)"
 } > "$report/summary.txt"
 cat "$report/summary.txt"

@@ -6,7 +6,7 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config ccache git
       libopencv-dev libeigen3-dev libceres-dev libosmesa6-dev mesa-common-dev
       libbenchmark-dev libgtest-dev libgmock-dev nlohmann-json3-dev python3-matplotlib
-      libopencv-contrib-dev libopen3d-dev)
+      libopencv-contrib-dev libopen3d-dev libbenchmark-tools python3-scipy)
 if [[ "${1:-}" == "--extra" ]]; then
   pkgs+=(chromium)
 fi
