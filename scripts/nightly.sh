@@ -78,6 +78,14 @@ if [ "${JR_NIGHTLY_PERF:-1}" != 0 ]; then
   fi
 fi
 
+# The HTML page (jointrecon report): the runs' table coloured against the baseline, box plots,
+# and the end-to-end benchmark's table when it ran.
+report_args=(--out "$report/html" --force)
+[ -f "$baseline/results.jsonl" ] && report_args+=(--baseline "$baseline")
+[ -f "$report/bench_pipeline.json" ] && report_args+=(--bench "$report/bench_pipeline.json")
+"$bin" report "$report/batch" "${report_args[@]}" > "$report/report.log" 2>&1 ||
+  echo "nightly: the HTML report failed (see $report/report.log)" >&2
+
 status=0
 [ "$batch_rc" -ne 0 ] && status=1
 [ "$compare_rc" -ne 0 ] && status=1

@@ -11,6 +11,7 @@
 #include "eval/report/common.h"
 #include "eval/report/page.h"
 #include "eval/report/report.h"
+#include "io/json.h"
 
 namespace jr::report {
 
@@ -129,6 +130,65 @@ const char* kSortScript = R"(document.querySelectorAll('table.sortable').forEach
       rows.forEach(function(r){t.tBodies[0].appendChild(r);});});});});
 )";
 
+// The end-to-end benchmark (bench/bench_pipeline.cpp, Google Benchmark JSON): one row per
+// benchmark with its label, fps and every *_ms counter. A file that cannot be read is listed as
+// missing, not fatal.
+std::string BenchSection(const fs::path& file, std::vector<std::string>* missing) {
+  Json j;
+  try {
+    j = LoadJsonFile(file);
+    JR_CHECK(j.contains("benchmarks") && j["benchmarks"].is_array(), file.string(),
+             ": no \"benchmarks\" array (not a --benchmark_out JSON file)");
+  } catch (const Error& e) {
+    missing->push_back(std::string("bench: ") + e.what());
+    return "";
+  }
+  std::vector<std::string> cols;
+  std::set<std::string> seen;
+  for (const auto& b : j["benchmarks"]) {
+    for (auto it = b.begin(); it != b.end(); ++it) {
+      const std::string& k = it.key();
+      const bool counter = k == "fps" || k == "cpu_ms_per_frame" || k == "rss_growth_mb" ||
+                           (k.size() > 3 && k.compare(k.size() - 3, 3, "_ms") == 0);
+      if (counter && it->is_number() && seen.insert(k).second) cols.push_back(k);
+    }
+  }
+  std::string h =
+      "<h2>End-to-end benchmark</h2>\n<p><code>" + HtmlEscape(file.string()) + "</code>";
+  if (j.contains("context") && j["context"].is_object()) {
+    const Json& c = j["context"];
+    h += ": " + HtmlEscape(c.value("date", std::string())) + ", " +
+         HtmlEscape(c.value("host_name", std::string())) + ", " +
+         HtmlEscape(Cell(c.value("num_cpus", Json()))) + " CPUs, load " +
+         HtmlEscape(Cell(c.value("load_avg", Json())));
+  }
+  h += ". fps is wall-clock; *_ms are milliseconds per frame.</p>\n";
+  h += "<div style=\"overflow-x:auto\"><table class=\"grid sortable\"><thead><tr><th>benchmark"
+       "</th>";
+  for (const auto& c : cols) h += "<th>" + HtmlEscape(c) + "</th>";
+  h += "</tr></thead><tbody>\n";
+  for (const auto& b : j["benchmarks"]) {
+    h += "<tr><td class=\"txt\">";
+    h += HtmlEscape(b.value("label", b.value("name", std::string())));
+    h += "</td>";
+    for (const auto& c : cols) {
+      const Json v = b.contains(c) ? b[c] : Json();
+      h += "<td";
+      if (v.is_number()) {
+        h += " data-v=\"";
+        h += v.dump();
+        h += '"';
+      }
+      h += '>';
+      h += HtmlEscape(v.is_number() ? FormatNumber(v, 4) : Cell(v));
+      h += "</td>";
+    }
+    h += "</tr>\n";
+  }
+  h += "</tbody></table></div>\n";
+  return h;
+}
+
 }  // namespace
 
 ReportResult WriteBatchReport(const fs::path& batch_dir, const fs::path& out_dir,
@@ -244,6 +304,8 @@ ReportResult WriteBatchReport(const fs::path& batch_dir, const fs::path& out_dir
     h += "<figure><img src=\"" + png + "\" alt=\"" + HtmlEscape(cap) + "\"><figcaption>" +
          HtmlEscape(cap) + "</figcaption></figure>\n";
   }
+  const fs::path bench = !options.bench.empty() ? options.bench : batch_dir / "bench_pipeline.json";
+  if (!options.bench.empty() || fs::exists(bench)) h += BenchSection(bench, &res.missing);
   page.Add(MissingSection(res.missing, res.warnings));
   page.Add(h);
   page.AddScript(kSortScript);

@@ -44,6 +44,8 @@ bool IsBatchFolder(const std::filesystem::path& dir);
 
 struct BatchReportOptions {
   std::filesystem::path baseline;  // another batch folder or results file to colour against
+  std::filesystem::path bench;     // a Google Benchmark JSON file (bench_pipeline) shown as a
+                                   // speed table; empty: DIR/bench_pipeline.json if present
   double tolerance = 0.05;         // >= 0: relative change that counts as better/worse
   bool force = false;
   std::string python = "/usr/bin/python3";

@@ -27,6 +27,9 @@ int CmdReport(int argc, char** argv) {
   p.Option("out", "DIR", "report folder (required)");
   p.Option("gt", "SEQ", "sequence with ground truth (run reports)");
   p.Option("baseline", "BATCH", "baseline batch folder or results file (batch reports)");
+  p.Option("bench", "FILE",
+           "end-to-end benchmark JSON (bench_pipeline --benchmark_out) shown in batch reports "
+           "(default: BATCH_DIR/bench_pipeline.json if present)");
   p.Option("tolerance", "REL", "relative change coloured as better/worse (default 0.05)");
   p.Option("overlays", "N", "keyframes with overlays (default 6)");
   p.Option("python", "PATH", "Python with matplotlib for the charts (default /usr/bin/python3)");
@@ -40,6 +43,7 @@ int CmdReport(int argc, char** argv) {
     report::BatchReportOptions o;
     o.baseline = p.GetOr("baseline", "");
     o.tolerance = p.GetDouble("tolerance", o.tolerance);
+    o.bench = p.GetOr("bench", "");
     o.force = p.Has("force");
     o.python = p.GetOr("python", o.python);
     try {

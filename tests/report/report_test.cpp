@@ -206,5 +206,49 @@ TEST(BatchReport, SortableTableColouredAgainstBaseline) {
   ExpectValidImages(tmp / "out", html, 0);
 }
 
+// The end-to-end benchmark's JSON (bench_pipeline --benchmark_out) becomes a table in the batch
+// report: one row per benchmark, its label, fps and the *_ms counters; a file that is not a
+// benchmark file is listed as missing instead of failing the report.
+TEST(BatchReport, BenchmarkJsonBecomesASpeedTable) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "b");
+  test::WriteFile(tmp / "b" / "results.jsonl",
+                  Json{{"id", "a-x"}, {"sequence", "a"}, {"status", "ok"}}.dump() + "\n");
+  const Json bench = {
+      {"context", {{"date", "2026-12-13T19:40:04+00:00"}, {"host_name", "vm"}, {"num_cpus", 2}}},
+      {"benchmarks",
+       {{{"name", "BM_Pipeline/1/0/0/2"},
+         {"label", "paper_scene1_desk_discrete default async 2t"},
+         {"fps", 5.86473},
+         {"frontend_median_ms", 99.4566},
+         {"iterations", 1}},
+        {{"name", "BM_Pipeline/1/1/0/2"},
+         {"label", "paper_scene1_desk_discrete fast async 2t"},
+         {"fps", 14.3992},
+         {"frontend_median_ms", 36.5962},
+         {"iterations", 1}}}}};
+  test::WriteFile(tmp / "b" / "bench_pipeline.json", bench.dump());
+  report::BatchReportOptions o;
+  o.python = "/nonexistent/python";  // no charts needed here
+  report::WriteBatchReport(tmp / "b", tmp / "out", o);
+  const std::string html = test::ReadFile(tmp / "out" / "index.html");
+  EXPECT_NE(html.find("End-to-end benchmark"), std::string::npos);
+  EXPECT_NE(html.find("paper_scene1_desk_discrete fast async 2t"), std::string::npos);
+  EXPECT_NE(html.find("<th>fps</th>"), std::string::npos);
+  EXPECT_NE(html.find("<th>frontend_median_ms</th>"), std::string::npos);
+  EXPECT_EQ(html.find("<th>iterations</th>"), std::string::npos);
+  EXPECT_NE(html.find("14.4"), std::string::npos) << "the fast preset's fps, 4 digits";
+  // An explicit --bench that is not a benchmark file: listed as missing, the report is written.
+  test::WriteFile(tmp / "notbench.json", "{\"x\": 1}");
+  o.bench = tmp / "notbench.json";
+  const auto res = report::WriteBatchReport(tmp / "b", tmp / "out2", o);
+  bool listed = false;
+  for (const auto& m : res.missing)
+    listed |= m.find("no \"benchmarks\" array") != std::string::npos;
+  EXPECT_TRUE(listed);
+  EXPECT_EQ(test::ReadFile(tmp / "out2" / "index.html").find("End-to-end benchmark"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace jr
