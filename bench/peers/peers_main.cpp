@@ -31,6 +31,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/provenance.h"
 #include "core/timer.h"
 #include "io/json.h"
 #include "io/sequence.h"
@@ -223,25 +224,6 @@ class OpenCvRgbd : public Peer {
   cv::Ptr<cv::rgbd::Odometry> odo_;
   cv::Ptr<cv::rgbd::OdometryFrame> prev_;
 };
-
-std::string GitCommitOf(const fs::path& dir) {
-  const std::string cmd = "git -C '" + dir.string() + "' rev-parse HEAD 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return "";
-  char buf[128] = {0};
-  std::string out;
-  if (std::fgets(buf, sizeof buf, p)) out = buf;
-  const int rc = pclose(p);
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  if (rc != 0 || out.size() != 40) return "";
-  return out;
-}
-
-fs::path ExeDir() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::current_path() : p.parent_path();
-}
 
 double PeakRssMb() {
   rusage ru{};

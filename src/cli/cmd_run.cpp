@@ -9,6 +9,7 @@
 #include "cli/args.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/provenance.h"
 #include "io/sequence.h"
 #include "pipeline/config.h"
 #include "pipeline/run.h"
@@ -16,14 +17,6 @@
 namespace jr::cli {
 
 namespace {
-
-std::filesystem::path ExeDir() {
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return {};
-  buf[n] = 0;
-  return std::filesystem::path(buf).parent_path();
-}
 
 // A relative vocabulary path is looked up in the working directory, then in the source tree
 // the binary was built in (build/bin/../..), so `jointrecon run` works from anywhere.

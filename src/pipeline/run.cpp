@@ -43,19 +43,6 @@ std::string Ms(double x) {
 
 }  // namespace
 
-std::string GitCommitOf(const std::filesystem::path& dir) {
-  const std::string cmd = "git -C '" + dir.string() + "' rev-parse HEAD 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return "";
-  char buf[128] = {0};
-  std::string out;
-  if (std::fgets(buf, sizeof buf, p)) out = buf;
-  const int rc = pclose(p);
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  if (rc != 0 || out.size() != 40) return "";
-  return out;
-}
-
 std::string RunSummary::Format() const {
   std::ostringstream s;
   s << "frames " << frames << " (ok " << ok << ", lost " << lost << ", skipped " << skipped

@@ -38,7 +38,4 @@ struct RunSummary {
 // logged, recorded in frames.csv and the run goes on.
 RunSummary RunPipeline(const Sequence& seq, const RunOptions& options);
 
-// The git commit of the working tree at `dir` (empty when git or the repository is missing).
-std::string GitCommitOf(const std::filesystem::path& dir);
-
 }  // namespace jr
