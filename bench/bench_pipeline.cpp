@@ -8,7 +8,9 @@
 // $TMPDIR/jr_bench_pipeline/<scene> (rendered again when its renderer version is not the current
 // one) and its frames are loaded into memory before timing, so disk reads are not measured.
 //   JR_BENCH_FRAMES=N limits the frames per scene (default 60).
-// Arguments: scene index, preset (0 default, 1 fast), BA (0 async, 1 sync), threads (1 or 2).
+// Arguments: scene index, preset (0 default, 1 fast, 2 default with 1000 SIFT keypoints instead
+// of 2000, 3 ORB instead of SIFT with scenes/vocab/orb_k64.vocab), BA (0 async, 1 sync),
+// threads (1 or 2).
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -104,17 +106,20 @@ double Percentile(std::vector<double> v, double q) {
 
 void BM_Pipeline(benchmark::State& state) {
   const std::string scene = kScenes[state.range(0)];
-  const bool fast = state.range(1) != 0;
+  const int preset = static_cast<int>(state.range(1));
   const bool sync = state.range(2) != 0;
   const int threads = static_cast<int>(state.range(3));
   jr::Intrinsics intr;
   const auto& frames = Frames(scene, &intr);
   std::vector<std::string> sets = {sync ? "ba.mode=sync" : "ba.mode=async",
                                    "frontend.num_threads=" + std::to_string(threads)};
-  if (fast) sets.push_back("frontend.points.upsample=false");
+  if (preset == 1) sets.push_back("frontend.points.upsample=false");
+  if (preset == 2) sets.push_back("frontend.points.max_features=1000");
+  if (preset == 3) sets.push_back("frontend.points.detector=orb");
   jr::ResolvedConfig rc = jr::ResolvePipelineConfig("", sets);
   const jr::Vocabulary vocab =
-      jr::LoadVocabulary(jr::test::SourceDir() / "scenes/vocab/default_k64.vocab");
+      jr::LoadVocabulary(jr::test::SourceDir() / (preset == 3 ? "scenes/vocab/orb_k64.vocab"
+                                                              : "scenes/vocab/default_k64.vocab"));
   const int threads_before = cv::getNumThreads();
   cv::setNumThreads(threads);
   std::map<std::string, std::vector<double>> stage_ms;
@@ -140,8 +145,12 @@ void BM_Pipeline(benchmark::State& state) {
     cpu_s += CpuSeconds() - cpu0;
   }
   cv::setNumThreads(threads_before);
-  state.SetLabel(scene + (fast ? " fast" : " default") + (sync ? " sync" : " async") + " " +
-                 std::to_string(threads) + "t");
+  state.SetLabel(scene +
+                 (preset == 1   ? " fast"
+                  : preset == 2 ? " 1000kp"
+                  : preset == 3 ? " orb"
+                                : " default") +
+                 (sync ? " sync" : " async") + " " + std::to_string(threads) + "t");
   const double n = static_cast<double>(std::max<int64_t>(1, processed));
   state.counters["fps"] =
       benchmark::Counter(static_cast<double>(processed), benchmark::Counter::kIsRate);
@@ -156,13 +165,16 @@ void BM_Pipeline(benchmark::State& state) {
 }
 
 // Every scene: default and fast preset with BA async and two threads (the configuration of the
-// fps targets), and the default preset with BA sync and with one thread.
+// fps targets), the default preset with BA sync and with one thread, with 1000 keypoints, and
+// ORB instead of SIFT.
 void Variants(benchmark::internal::Benchmark* b) {
   for (int s = 0; s < 6; ++s) {
     b->Args({s, 0, 0, 2});
     b->Args({s, 1, 0, 2});
     b->Args({s, 0, 1, 2});
     b->Args({s, 0, 0, 1});
+    b->Args({s, 2, 0, 2});
+    b->Args({s, 3, 0, 2});
   }
 }
 BENCHMARK(BM_Pipeline)->Apply(Variants)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();

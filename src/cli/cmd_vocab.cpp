@@ -36,6 +36,7 @@ int CmdVocab(int argc, char** argv) {
   p.Option("max-samples", "N", "descriptors used by k-means at most (default 50000)");
   p.Option("iterations", "N", "Lloyd iterations at most (default 50)");
   p.Option("max-features", "N", "SIFT keypoints per image (default 1000)");
+  p.Option("detector", "NAME", "sift (default) or orb: the front end's points.detector");
   p.Flag("root-sift", "train on RootSIFT descriptors (the front end must use points.root_sift)");
   p.Flag("quiet", "no progress output");
   if (!p.Parse(argc, argv)) return 0;
@@ -57,11 +58,12 @@ int CmdVocab(int argc, char** argv) {
   PointOptions po;
   po.max_features = static_cast<int>(p.GetInt("max-features", 1000));
   po.root_sift = p.Has("root-sift");
+  po.detector = p.GetOr("detector", "sift");
   po.Check();
   const bool quiet = p.Has("quiet");
 
   Timer timer;
-  cv::Mat all(0, 128, CV_32F);
+  cv::Mat all(0, po.DescriptorDim(), CV_32F);
   std::string source;
   for (const std::string& dir : p.positionals()) {
     const Sequence seq = Sequence::Open(dir);
@@ -95,7 +97,7 @@ int CmdVocab(int argc, char** argv) {
   if (!quiet)
     std::fprintf(stderr, "vocab: k-means k=%d on %d descriptors...\n", km.k,
                  std::min(all.rows, km.max_samples));
-  const Vocabulary vocab = TrainVocabulary(all, km, po.root_sift ? "rootsift" : "sift", source);
+  const Vocabulary vocab = TrainVocabulary(all, km, po.DescriptorName(), source);
   SaveVocabulary(vocab, *out);
   std::printf("wrote %s: k=%d dim=%d descriptor=%s from %d descriptors (%s) in %.1f s\n",
               out->c_str(), vocab.k(), vocab.dim(), vocab.descriptor.c_str(), all.rows,

@@ -75,7 +75,7 @@ void ComputeSegmentVlads(const Vocabulary& vocab, const std::string& descriptor,
                          const VladOptions& options, FrameFeatures* features) {
   JR_CHECK(vocab.descriptor == descriptor, "the vocabulary was trained on ", vocab.descriptor,
            " descriptors but the front end computes ", descriptor,
-           " (set points.root_sift accordingly)");
+           " (set points.root_sift / points.detector, or the vocabulary, accordingly)");
   JR_CHECK(features->descriptors.empty() || features->descriptors.cols == vocab.dim(),
            "the vocabulary has dimension ", vocab.dim(), " but descriptors have ",
            features->descriptors.cols);
@@ -161,7 +161,7 @@ FrontendResult ExtractFrameFeatures(const cv::Mat& bgr, const cv::Mat& depth_m,
 
   if (vocab) {
     timer.Reset();
-    ComputeSegmentVlads(*vocab, options.points.root_sift ? "rootsift" : "sift", options.vlad, &f);
+    ComputeSegmentVlads(*vocab, options.points.DescriptorName(), options.vlad, &f);
     result.timings.vlad_ms = timer.ElapsedMs();
   }
   result.timings.total_ms = total.ElapsedMs();

@@ -24,7 +24,34 @@ void PointOptions::Check() const {
   JR_CHECK(min_depth_support >= 1, "points.min_depth_support must be >= 1, got ",
            min_depth_support);
   depth_consistency.Check("points.depth_consistency");
+  JR_CHECK(detector == "sift" || detector == "orb",
+           "points.detector must be \"sift\" or \"orb\", got \"", detector, "\"");
+  JR_CHECK(!(root_sift && detector != "sift"), "points.root_sift needs points.detector = \"sift\"");
 }
+
+std::string PointOptions::DescriptorName() const {
+  if (detector == "orb") return "orb";
+  return root_sift ? "rootsift" : "sift";
+}
+
+int PointOptions::DescriptorDim() const { return detector == "orb" ? 256 : 128; }
+
+namespace {
+
+// ORB's 32 bytes per row as 256 floats of 0 or 1 (bit k of byte b at column 8 b + k).
+cv::Mat UnpackBits(const cv::Mat& binary) {
+  cv::Mat out(binary.rows, binary.cols * 8, CV_32F);
+  for (int r = 0; r < binary.rows; ++r) {
+    const uint8_t* in = binary.ptr<uint8_t>(r);
+    float* o = out.ptr<float>(r);
+    for (int b = 0; b < binary.cols; ++b) {
+      for (int k = 0; k < 8; ++k) o[8 * b + k] = static_cast<float>((in[b] >> k) & 1);
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 float RobustDepth(const cv::Mat& depth, double u, double v, const PointOptions& options) {
   if (depth.empty()) return 0.f;
@@ -128,7 +155,7 @@ PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrin
                           const PointOptions& options) {
   options.Check();
   PointResult result;
-  result.descriptors = cv::Mat(0, 128, CV_32F);
+  result.descriptors = cv::Mat(0, options.DescriptorDim(), CV_32F);
   if (bgr.empty()) return result;
   JR_CHECK(bgr.type() == CV_8UC3 || bgr.type() == CV_8UC1,
            "ExtractPoints: image must be CV_8UC3 (BGR) or CV_8UC1, got type ", bgr.type());
@@ -142,15 +169,25 @@ PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrin
   } else {
     grey = bgr;
   }
+  const bool orb = options.detector == "orb";
   double scale = 1.0;
-  if (!options.upsample) {
+  if (!options.upsample && !orb) {
     cv::resize(grey, grey, cv::Size(grey.cols / 2, grey.rows / 2), 0, 0, cv::INTER_AREA);
     scale = 2.0;
   }
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   const bool grid = options.grid_cols * options.grid_rows > 1;
-  if (grey.cols >= 16 && grey.rows >= 16) {
+  if (orb && grey.cols >= 64 && grey.rows >= 64) {
+    // With the grid, ORB is asked for four times the budget and the grid selects from those
+    // (ORB spreads its own budget over the pyramid levels, not over the image).
+    cv::Ptr<cv::ORB> detector =
+        cv::ORB::create(grid ? 4 * options.max_features : options.max_features, 1.2f, 8, 31, 0, 2,
+                        cv::ORB::HARRIS_SCORE, 31, 20);
+    cv::Mat binary;
+    detector->detectAndCompute(grey, cv::noArray(), keypoints, binary);
+    if (!binary.empty()) descriptors = UnpackBits(binary);
+  } else if (!orb && grey.cols >= 16 && grey.rows >= 16) {
     // With the grid, every keypoint is detected and described and the selection happens below.
     cv::Ptr<cv::SIFT> sift =
         cv::SIFT::create(grid ? 0 : options.max_features, options.n_octave_layers,
@@ -197,7 +234,8 @@ PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrin
     }
     result.points.push_back(p);
   }
-  result.descriptors = descriptors.empty() ? cv::Mat(0, 128, CV_32F) : descriptors;
+  result.descriptors =
+      descriptors.empty() ? cv::Mat(0, options.DescriptorDim(), CV_32F) : descriptors;
   result.lift_ms = timer.ElapsedMs();
   return result;
 }

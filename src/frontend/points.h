@@ -5,6 +5,7 @@
 // sigma_Z(Z) = 1.425e-3 Z^2 m (camera.h DepthSigma).
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
+#include <string>
 #include <vector>
 
 #include "frontend/depth_util.h"
@@ -35,12 +36,21 @@ struct PointOptions {
   // octave (firstOctave = 0 in Lowe's terms), and keypoints are mapped back to full resolution.
   bool upsample = true;
   bool root_sift = false;  // RootSIFT (Arandjelovic & Zisserman 2012): L1-normalise, square root
+  // "sift" (default) or "orb": OpenCV's ORB (FAST corners on an 8-level 1.2x pyramid, rotated
+  // BRIEF) as the speed option. Its 256 bits are unpacked into 256 floats of 0 or 1, so the L2
+  // matchers and VLAD work unchanged (squared L2 = Hamming distance); it needs a vocabulary
+  // trained on ORB descriptors (scenes/vocab/orb_k64.vocab). upsample, n_octave_layers,
+  // contrast_threshold, edge_threshold, sigma and root_sift apply to SIFT only.
+  std::string detector = "sift";
   // Robust depth (3D lifting): window of (2 r + 1)^2 pixels around the keypoint's pixel.
   int depth_window_radius = 2;  // r, px, 0..10
   int min_depth_support = 3;    // window pixels that must agree with the chosen depth, >= 1
   DiscontinuityOptions depth_consistency;  // when two depths in the window "agree"
 
   void Check() const;
+  // "sift", "rootsift" or "orb": what the descriptors are (a vocabulary must match it).
+  std::string DescriptorName() const;
+  int DescriptorDim() const;  // 128 (SIFT) or 256 (ORB, unpacked bits)
 };
 
 // The robust depth at continuous pixel (u, v) of a CV_32FC1 depth image (metres, 0 = invalid): the
@@ -51,7 +61,7 @@ float RobustDepth(const cv::Mat& depth, double u, double v, const PointOptions& 
 
 struct PointResult {
   std::vector<PointMeasurement> points;
-  cv::Mat descriptors;     // CV_32F, one 128-float row per point
+  cv::Mat descriptors;     // CV_32F, one row per point (PointOptions::DescriptorDim() floats)
   double detect_ms = 0.0;  // SIFT detection + description
   double lift_ms = 0.0;    // depth look-up and back-projection
 };

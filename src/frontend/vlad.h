@@ -6,7 +6,7 @@
 //
 // Vocabulary file (docs/frontend.md), text, one header line per field, then one centre per line:
 //   jointrecon-vocab 1
-//   descriptor sift            (or rootsift: what the centres were trained on)
+//   descriptor sift            (or rootsift, orb: what the centres were trained on)
 //   k 64
 //   dim 128
 //   seed 1
@@ -27,7 +27,7 @@ inline constexpr int kVocabVersion = 1;
 
 struct Vocabulary {
   cv::Mat centres;                  // CV_32F, k x dim
-  std::string descriptor = "sift";  // "sift" or "rootsift"
+  std::string descriptor = "sift";  // "sift", "rootsift" or "orb" (PointOptions::DescriptorName)
   uint64_t seed = 0;                // k-means seed it was trained with
   std::string source;               // provenance, one line
   int k() const { return centres.rows; }

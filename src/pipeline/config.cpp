@@ -71,6 +71,7 @@ void Describe(PointOptions& o, V& v) {
   v("sigma", o.sigma);
   v("upsample", o.upsample);
   v("root_sift", o.root_sift);
+  v("detector", o.detector);
   v("depth_window_radius", o.depth_window_radius);
   v("min_depth_support", o.min_depth_support);
   v("depth_consistency", o.depth_consistency);

@@ -255,6 +255,13 @@ Pipeline::Pipeline(const PipelineOptions& options, const Intrinsics& camera,
   impl_->vocab = vocab;
   impl_->seed = seed;
   impl_->init_mask = init_object_mask;
+  if (vocab) {
+    const std::string want = options.frontend.points.DescriptorName();
+    JR_CHECK(vocab->descriptor == want, "vocabulary: trained on ", vocab->descriptor,
+             " descriptors but frontend.points gives ", want,
+             want == "orb" ? " (use vocabulary=scenes/vocab/orb_k64.vocab)"
+                           : " (use a vocabulary trained with the same points options)");
+  }
   if (!init_object_mask.empty()) {
     JR_CHECK(init_object_mask.cols == camera.width && init_object_mask.rows == camera.height,
              "init.object_mask: the mask is " + std::to_string(init_object_mask.cols) + "x" +

@@ -86,6 +86,51 @@ TEST(Points, MaxFeaturesAndRootSift) {
   }
 }
 
+// ORB (points.detector = "orb"): 256 floats of 0/1 per point, whose squared L2 distance is the
+// Hamming distance of the packed bits; points lifted like SIFT's; bad combinations rejected.
+TEST(Points, OrbDescriptorsAreUnpackedBitsAndLiftedLikeSift) {
+  const test::SynthScene scene = test::RoomScene(true);
+  const test::SynthFrame f = test::RenderSynth(scene, true, 21);
+  PointOptions o;
+  o.detector = "orb";
+  o.max_features = 500;
+  EXPECT_EQ(o.DescriptorName(), "orb");
+  EXPECT_EQ(o.DescriptorDim(), 256);
+  const PointResult r = ExtractPoints(f.bgr, SanitizeDepth(f.depth, 0.3, 6.0), scene.intrinsics, o);
+  ASSERT_GT(r.points.size(), 100u);
+  ASSERT_LE(r.points.size(), 500u);
+  ASSERT_EQ(r.descriptors.rows, static_cast<int>(r.points.size()));
+  ASSERT_EQ(r.descriptors.cols, 256);
+  int ones = 0;
+  for (int i = 0; i < r.descriptors.rows; ++i) {
+    for (int j = 0; j < 256; ++j) {
+      const float x = r.descriptors.at<float>(i, j);
+      ASSERT_TRUE(x == 0.f || x == 1.f) << x;
+      ones += x == 1.f;
+    }
+  }
+  // rBRIEF bits are close to balanced; all-zero or all-one rows would mean a broken unpack.
+  const double frac = static_cast<double>(ones) / (256.0 * r.descriptors.rows);
+  EXPECT_GT(frac, 0.3);
+  EXPECT_LT(frac, 0.7);
+  int three_d = 0;
+  for (const PointMeasurement& p : r.points) {
+    EXPECT_TRUE(scene.intrinsics.InImage(p.uv.x(), p.uv.y()));
+    if (!p.has_depth) continue;
+    ++three_d;
+    EXPECT_NEAR((scene.intrinsics.Project(p.p_in_camera) - p.uv).norm(), 0.0, 1e-6);
+  }
+  EXPECT_GT(three_d, static_cast<int>(0.8 * r.points.size()));
+  // An empty image gives an empty result of the right width.
+  EXPECT_EQ(ExtractPoints(cv::Mat(), cv::Mat(), Intrinsics(), o).descriptors.cols, 256);
+  PointOptions bad;
+  bad.detector = "surf";
+  EXPECT_THROW(bad.Check(), Error);
+  bad.detector = "orb";
+  bad.root_sift = true;
+  EXPECT_THROW(bad.Check(), Error);
+}
+
 TEST(Points, GridSelectionGivesAWeakCornerItsQuota) {
   // 900 strong keypoints on the left half, 100 weak ones in the bottom-right cell of a 4 x 2 grid.
   std::vector<cv::KeyPoint> k;

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "frontend/frontend.h"
 #include "frontend/points.h"
 #include "frontend/procedural.h"
 #include "support/test_util.h"
@@ -44,7 +45,8 @@ TEST(Vlad, TrainingIsDeterministic) {
   o.k = d.rows + 1;
   EXPECT_THROW(TrainVocabulary(d, o, "sift", "x"), Error);
   o.k = 8;
-  EXPECT_THROW(TrainVocabulary(d, o, "orb", "x"), Error);
+  EXPECT_THROW(TrainVocabulary(d, o, "surf", "x"), Error);
+  EXPECT_THROW(TrainVocabulary(d, o, "orb", "x"), Error);  // SIFT's 128 columns, ORB needs 256
 }
 
 TEST(Vlad, NormalisedAndSelfSimilar) {
@@ -136,7 +138,7 @@ TEST(Vlad, FileRoundTripAndMalformedFiles) {
   expect_error("something else\n", "line 1");
   expect_error("jointrecon-vocab 2\n", "unsupported version");
   std::string t = good;
-  t.replace(t.find("descriptor sift"), 15, "descriptor orb");
+  t.replace(t.find("descriptor sift"), 15, "descriptor surf");
   expect_error(t, "line 2");
   expect_error(good.substr(0, good.find("centres\n") + 8), "end of file");
   expect_error(good.substr(0, good.size() / 2), "line");
@@ -152,6 +154,28 @@ TEST(Vlad, FileRoundTripAndMalformedFiles) {
   expect_error(t, "line 8");
   expect_error(good + "1 2 3\n", "after the last centre");
   EXPECT_THROW(LoadVocabulary(dir / "missing.vocab"), Error);
+}
+
+// The committed vocabularies: SIFT (128) for the default front end, ORB (256 unpacked bits) for
+// points.detector = "orb"; the front end refuses a vocabulary of the other kind by name.
+TEST(Vlad, CommittedVocabulariesMatchTheirDetectors) {
+  const std::filesystem::path dir = test::SourceDir() / "scenes" / "vocab";
+  const Vocabulary sift = LoadVocabulary(dir / "default_k64.vocab");
+  EXPECT_EQ(sift.descriptor, "sift");
+  EXPECT_EQ(sift.dim(), PointOptions().DescriptorDim());
+  const Vocabulary orb = LoadVocabulary(dir / "orb_k64.vocab");
+  PointOptions o;
+  o.detector = "orb";
+  EXPECT_EQ(orb.descriptor, o.DescriptorName());
+  EXPECT_EQ(orb.dim(), o.DescriptorDim());
+  EXPECT_EQ(orb.k(), 64);
+  FrameFeatures f;
+  try {
+    ComputeSegmentVlads(orb, "sift", VladOptions(), &f);
+    ADD_FAILURE() << "an ORB vocabulary was accepted for SIFT descriptors";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("orb"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
