@@ -9,8 +9,10 @@ bash scripts/setup-deps.sh
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 if [[ ! -f build-asan/CMakeCache.txt ]]; then
+  # -g1 (line tables: ASan reports keep file:line) instead of -g: a cold build of this tree took
+  # 1247 s with -g; one heavy file compiles in 39 s instead of 55 s (2026-12-13).
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJR_SANITIZE=address \
-    -DJR_BUILD_BENCH=OFF "${launcher[@]}"
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DJR_BUILD_BENCH=OFF "${launcher[@]}"
 fi
 cmake --build build-asan -j"${JR_JOBS:-2}"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
