@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/timer.h"
+#include "frontend/vlad.h"
 
 namespace jr {
 
@@ -34,7 +35,7 @@ std::string PointOptions::DescriptorName() const {
   return root_sift ? "rootsift" : "sift";
 }
 
-int PointOptions::DescriptorDim() const { return detector == "orb" ? 256 : 128; }
+int PointOptions::DescriptorDim() const { return DescriptorDimOf(DescriptorName()); }
 
 namespace {
 

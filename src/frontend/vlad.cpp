@@ -41,15 +41,21 @@ void KMeansOptions::Check() const {
   JR_CHECK(tolerance >= 0.0, "kmeans.tolerance must be >= 0, got ", tolerance);
 }
 
+int DescriptorDimOf(const std::string& descriptor) {
+  if (descriptor == "sift" || descriptor == "rootsift") return 128;
+  if (descriptor == "orb") return 256;
+  return 0;
+}
+
 Vocabulary TrainVocabulary(const cv::Mat& descriptors, const KMeansOptions& options,
                            const std::string& descriptor_type, const std::string& source) {
   options.Check();
-  JR_CHECK(descriptor_type == "sift" || descriptor_type == "rootsift" || descriptor_type == "orb",
-           "vocabulary descriptor type must be sift, rootsift or orb, got '", descriptor_type, "'");
+  const int want_dim = DescriptorDimOf(descriptor_type);
+  JR_CHECK(want_dim > 0, "vocabulary descriptor type must be sift, rootsift or orb, got '",
+           descriptor_type, "'");
   JR_CHECK(descriptors.type() == CV_32F, "TrainVocabulary: descriptors must be CV_32F");
-  JR_CHECK(descriptors.cols == (descriptor_type == "orb" ? 256 : 128),
-           "TrainVocabulary: ", descriptor_type, " descriptors have ",
-           descriptor_type == "orb" ? 256 : 128, " columns, got ", descriptors.cols);
+  JR_CHECK(descriptors.cols == want_dim, "TrainVocabulary: ", descriptor_type, " descriptors have ",
+           want_dim, " columns, got ", descriptors.cols);
   JR_CHECK(descriptors.rows >= options.k, "TrainVocabulary: ", descriptors.rows,
            " descriptors are too few for k = ", options.k);
   Rng rng(options.seed);
@@ -270,16 +276,14 @@ Vocabulary ParseVocabulary(const std::string& text, const std::string& source) {
            version, " (this build reads version ", kVocabVersion, ")");
   Vocabulary vocab;
   vocab.descriptor = next("descriptor");
-  JR_CHECK(
-      vocab.descriptor == "sift" || vocab.descriptor == "rootsift" || vocab.descriptor == "orb",
-      source, ": line ", line_no, ": descriptor must be sift, rootsift or orb, got '",
-      vocab.descriptor, "'");
+  const int want_dim = DescriptorDimOf(vocab.descriptor);
+  JR_CHECK(want_dim > 0, source, ": line ", line_no,
+           ": descriptor must be sift, rootsift or orb, got '", vocab.descriptor, "'");
   const long long k = to_int(next("k"), "k");
   JR_CHECK(k >= 1 && k <= 1 << 16, source, ": line ", line_no, ": k out of range: ", k);
   const long long dim = to_int(next("dim"), "dim");
-  JR_CHECK(dim == (vocab.descriptor == "orb" ? 256 : 128), source, ": line ", line_no, ": dim ",
-           dim, " does not fit descriptor ", vocab.descriptor, " (",
-           vocab.descriptor == "orb" ? 256 : 128, ")");
+  JR_CHECK(dim == want_dim, source, ": line ", line_no, ": dim ", dim, " does not fit descriptor ",
+           vocab.descriptor, " (", want_dim, ")");
   vocab.seed = static_cast<uint64_t>(to_int(next("seed"), "seed"));
   vocab.source = next("source");
   next("centres");

@@ -25,6 +25,10 @@ namespace jr {
 inline constexpr const char* kVocabFormat = "jointrecon-vocab";
 inline constexpr int kVocabVersion = 1;
 
+// Floats per descriptor of a descriptor kind: 128 for "sift" and "rootsift", 256 for "orb"
+// (unpacked bits), 0 for a name that is not a descriptor kind.
+int DescriptorDimOf(const std::string& descriptor);
+
 struct Vocabulary {
   cv::Mat centres;                  // CV_32F, k x dim
   std::string descriptor = "sift";  // "sift", "rootsift" or "orb" (PointOptions::DescriptorName)
