@@ -131,7 +131,7 @@ std::vector<ResultRow> ReadResultsJsonl(const fs::path& path) {
     Json j;
     try {
       j = Json::parse(lines[i]);
-    } catch (const Json::parse_error&) {
+    } catch (const Json::exception&) {
       if (i + 1 == lines.size() && !last_complete) {
         LogWarn(where, ": dropping a torn last line (the batch was killed while writing it)");
         continue;

@@ -15,6 +15,10 @@ Json ParseJsonText(const std::string& text, const std::string& source) {
     const size_t end = std::min<size_t>(e.byte, text.size());
     for (size_t i = 0; i + 1 < end; ++i) line += text[i] == '\n';
     JR_FAIL(source, ":", line, ": not valid JSON (", e.what(), ")");
+  } catch (const Json::exception& e) {
+    // Syntactically fine but not representable, e.g. a number literal beyond double range
+    // (out_of_range.406, found by fuzz_config); the parser reports no byte offset for it.
+    JR_FAIL(source, ": not valid JSON (", e.what(), ")");
   }
 }
 
@@ -154,6 +158,9 @@ void ApplySetOverride(Json& base, const std::string& assignment) {
     value = Json::parse(text);
   } catch (const Json::parse_error&) {
     value = text;
+  } catch (const Json::exception& e) {
+    // A number literal beyond double range (1e999): an error, not silently a string.
+    JR_FAIL("--set ", assignment, ": value is not a representable number (", e.what(), ")");
   }
   // Build the nested override object from the dotted path.
   Json over = value;

@@ -51,5 +51,25 @@ TEST(Config, SetOverridesParseJsonValuesOrPlainStrings) {
   EXPECT_THROW(ApplySetOverride(j, "a..b=3"), Error);
 }
 
+// A number literal beyond double range parses as JSON syntax but nlohmann throws out_of_range
+// (406) rather than parse_error; fuzz_config found it escaping as a non-jr exception
+// (tests/fuzz/regressions/config/set_number_overflow_406).
+TEST(Config, NumbersBeyondDoubleRangeAreErrorsNamingTheSource) {
+  Json j = Defaults();
+  try {
+    ApplySetOverride(j, "registration.inlier_ratio=1e999");
+    FAIL() << "an overflowing --set value was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("registration.inlier_ratio=1e999"), std::string::npos)
+        << e.what();
+  }
+  try {
+    ParseJsonText(R"({"registration": {"inlier_ratio": -1e400}})", "cfg.json");
+    FAIL() << "an overflowing number in a file was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cfg.json"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace jr
