@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "bench/tuned_main.h"
 #include "core/fs.h"
 #include "core/rng.h"
 #include "eval/evaluate.h"
@@ -138,4 +139,4 @@ BENCHMARK(BM_DecodeOneMask)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+JR_BENCHMARK_MAIN()

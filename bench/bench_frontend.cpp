@@ -7,6 +7,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "bench/tuned_main.h"
 #include "frontend/frontend.h"
 #include "frontend/procedural.h"
 #include "tests/frontend/synthetic_scene.h"
@@ -140,4 +141,4 @@ BENCHMARK(BM_FrontEnd)
 }  // namespace
 }  // namespace jr
 
-BENCHMARK_MAIN();
+JR_BENCHMARK_MAIN()

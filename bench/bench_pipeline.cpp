@@ -22,6 +22,7 @@
 #include <map>
 #include <opencv2/core/utility.hpp>
 
+#include "bench/tuned_main.h"
 #include "core/fs.h"
 #include "io/hash.h"
 #include "io/json.h"
@@ -181,4 +182,4 @@ BENCHMARK(BM_Pipeline)->Apply(Variants)->Unit(benchmark::kSecond)->Iterations(1)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+JR_BENCHMARK_MAIN()

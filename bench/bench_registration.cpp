@@ -4,6 +4,7 @@
 //   taskset -c 0 build/bin/bench_registration
 #include <benchmark/benchmark.h>
 
+#include "bench/tuned_main.h"
 #include "registration/matching.h"
 #include "registration/ransac.h"
 #include "registration/registration.h"
@@ -159,4 +160,4 @@ BENCHMARK(BM_SegmentRegistration)->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace jr
 
-BENCHMARK_MAIN();
+JR_BENCHMARK_MAIN()

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "bench/tuned_main.h"
 #include "render/render_sequence.h"
 #include "render/sensor.h"
 #include "scene/scene.h"
@@ -60,4 +61,4 @@ BENCHMARK(BM_RenderSequence300)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+JR_BENCHMARK_MAIN()

@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "core/alloc.h"
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/provenance.h"
@@ -411,6 +412,8 @@ int Run(const Args& a) {
 }  // namespace jr::peers
 
 int main(int argc, char** argv) {
+  // The same allocator setting as jointrecon, so the fps columns compare like with like.
+  jr::TuneAllocatorForFrames();
   jr::peers::Args a;
   const int rc = jr::peers::ParseArgs(argc, argv, &a);
   if (rc == -1) return 0;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "command_table.inc"
+#include "core/alloc.h"
 #include "core/error.h"
 
 namespace {
@@ -27,6 +28,7 @@ void PrintUsage(FILE* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  jr::TuneAllocatorForFrames();  // per-frame buffers stay mapped (core/alloc.h)
   if (argc < 2) {
     PrintUsage(stderr);
     return 2;
