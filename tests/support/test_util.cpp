@@ -9,7 +9,16 @@
 #include <random>
 #include <sstream>
 
+#include "core/alloc.h"
+
 namespace jr::test {
+
+namespace {
+// Test binaries run with the allocator setting of the CLI's main (core/alloc.h), so the in-process
+// pipeline tests take the time `jointrecon run` takes (every binary linking this file references
+// it through SourceDir/TempDir, so the initialiser is linked in).
+[[maybe_unused]] const bool kAllocatorTuned = TuneAllocatorForFrames();
+}  // namespace
 
 TempDir::TempDir() {
   std::random_device rd;
