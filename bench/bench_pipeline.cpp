@@ -8,6 +8,9 @@
 // $TMPDIR/jr_bench_pipeline/<scene> (rendered again when its renderer version is not the current
 // one) and its frames are loaded into memory before timing, so disk reads are not measured.
 //   JR_BENCH_FRAMES=N limits the frames per scene (default 60).
+// The per-stage benchmarks of the mapping side (BM_Lift3d, BM_Classification, BM_MapUpdate,
+// BM_BundleAdjustmentSolve) work on the maps the pipeline built over the first frames of
+// paper_scene2_robot_toy (BA off while building), so they time the real inputs of those stages.
 // Arguments: scene index, preset (0 default, 1 fast, 2 default with 1000 SIFT keypoints instead
 // of 2000, 3 ORB instead of SIFT with scenes/vocab/orb_k64.vocab), BA (0 async, 1 sync),
 // threads (1 or 2).
@@ -20,10 +23,14 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <opencv2/core/utility.hpp>
 
 #include "bench/tuned_main.h"
 #include "core/fs.h"
+#include "frontend/depth_util.h"
+#include "frontend/frontend.h"
+#include "frontend/points.h"
 #include "io/hash.h"
 #include "io/json.h"
 #include "io/sequence.h"
@@ -164,6 +171,140 @@ void BM_Pipeline(benchmark::State& state) {
     state.counters[name + "_p95_ms"] = Percentile(v, 0.95);
   }
 }
+
+// The state the stage benchmarks share: the pipeline's maps after the first kBuildFrames frames of
+// paper_scene2_robot_toy (default config, BA off, so the maps are not adjusted yet), and the
+// front-end output of the next frame.
+constexpr int kBuildFrames = 30;
+struct StageInputs {
+  jr::Intrinsics intr;
+  jr::PipelineOptions options;
+  std::vector<jr::Map> maps;
+  jr::Rigid3 world_from_last_camera;
+  jr::FrameFeatures next;  // frame kBuildFrames
+  cv::Mat next_depth;      // sanitised, metres
+};
+const StageInputs& Inputs() {
+  static const StageInputs in = [] {
+    StageInputs s;
+    const auto& frames = Frames("paper_scene2_robot_toy", &s.intr);
+    const int build = std::min<int>(kBuildFrames, static_cast<int>(frames.size()) - 1);
+    s.options = jr::ResolvePipelineConfig("", {"ba.mode=off"}).options;
+    const jr::Vocabulary vocab =
+        jr::LoadVocabulary(jr::test::SourceDir() / "scenes/vocab/default_k64.vocab");
+    jr::Pipeline pipe(s.options, s.intr, &vocab, 0);
+    for (int i = 0; i < build; ++i) {
+      const jr::FrameOutput out = pipe.ProcessFrame(i, i / 30.0, frames[i].rgb, frames[i].depth);
+      if (out.world_from_camera) s.world_from_last_camera = *out.world_from_camera;
+    }
+    s.maps = pipe.maps();
+    s.next = jr::ExtractFrameFeatures(frames[build].rgb, frames[build].depth, s.intr,
+                                      s.options.frontend, &vocab)
+                 .features;
+    s.next_depth = jr::SanitizeDepth(frames[build].depth, s.options.frontend.min_depth_m,
+                                     s.options.frontend.max_depth_m);
+    return s;
+  }();
+  return in;
+}
+
+// 3D lifting alone: the robust depth look-up and back-projection of every keypoint of a frame.
+void BM_Lift3d(benchmark::State& state) {
+  const StageInputs& in = Inputs();
+  const jr::PointOptions& po = in.options.frontend.points;
+  int lifted = 0;
+  for (auto _ : state) {
+    lifted = 0;
+    for (const jr::PointMeasurement& p : in.next.points) {
+      const float z = jr::RobustDepth(in.next_depth, p.uv.x(), p.uv.y(), po);
+      if (z > 0.f) {
+        const Eigen::Vector3d x = in.intr.Backproject(p.uv.x(), p.uv.y(), z);
+        benchmark::DoNotOptimize(x);
+        ++lifted;
+      }
+    }
+  }
+  state.counters["keypoints"] = static_cast<double>(in.next.points.size());
+  state.counters["lifted"] = lifted;
+}
+BENCHMARK(BM_Lift3d)->Unit(benchmark::kMicrosecond);
+
+// Algorithm 1 on one frame: one object claims its matched segments plus every other point of the
+// frame's first half as registration inliers (a worst case for the claim look-ups).
+void BM_Classification(benchmark::State& state) {
+  const StageInputs& in = Inputs();
+  jr::ObjectClaims claim;
+  claim.map = 1;
+  claim.success = true;
+  for (int s = 0; s < static_cast<int>(in.next.segments.size()); s += 3)
+    claim.matched_segments.push_back(s);
+  for (int i = 0; i < static_cast<int>(in.next.points.size()) / 2; i += 2)
+    claim.point_inliers.push_back(i);
+  claim.num_inliers = static_cast<int>(claim.point_inliers.size());
+  const std::vector<jr::ObjectClaims> claims = {claim};
+  int to_object = 0;
+  for (auto _ : state) {
+    const jr::Classification c = jr::ClassifyMeasurements(in.next, true, claims);
+    to_object = static_cast<int>(std::count(c.point_map.begin(), c.point_map.end(), 1));
+    benchmark::DoNotOptimize(to_object);
+  }
+  state.counters["points"] = static_cast<double>(in.next.points.size());
+  state.counters["to_object"] = to_object;
+}
+BENCHMARK(BM_Classification)->Unit(benchmark::kMicrosecond);
+
+// Runs `stage` on a fresh copy of the static map per iteration; copying and freeing are not timed.
+template <typename Stage>
+void TimeOnCopiesOfTheStaticMap(benchmark::State& state, const StageInputs& in, Stage&& stage) {
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto map = std::make_unique<jr::Map>(in.maps.at(0));
+    state.ResumeTiming();
+    stage(map.get());
+    state.PauseTiming();
+    map.reset();
+    state.ResumeTiming();
+  }
+}
+
+// A new keyframe of the static map from the next frame: every 3D point and plane of the frame
+// becomes a landmark (no matches given, the most work UpdateMap does), segments and VLADs copied.
+void BM_MapUpdate(benchmark::State& state) {
+  const StageInputs& in = Inputs();
+  jr::MapUpdateInput u;
+  u.frame = kBuildFrames;
+  u.timestamp = kBuildFrames / 30.0;
+  u.map_from_camera = in.world_from_last_camera;
+  u.features = &in.next;
+  u.camera = &in.intr;
+  for (int i = 0; i < static_cast<int>(in.next.points.size()); ++i)
+    if (in.next.points[i].has_depth) u.points.push_back(i);
+  for (int i = 0; i < static_cast<int>(in.next.planes.size()); ++i) u.planes.push_back(i);
+  u.force_keyframe = true;
+  jr::MapUpdateResult r;
+  TimeOnCopiesOfTheStaticMap(state, in,
+                             [&](jr::Map* map) { r = jr::UpdateMap(map, u, in.options.mapping); });
+  state.counters["new_points"] = r.new_points;
+  state.counters["new_planes"] = r.new_planes;
+}
+BENCHMARK(BM_MapUpdate)->Unit(benchmark::kMicrosecond);
+
+// One bundle adjustment solve of the static map (sync mode, the default BA options).
+void BM_BundleAdjustmentSolve(benchmark::State& state) {
+  const StageInputs& in = Inputs();
+  jr::BundleAdjustmentOptions ba = in.options.ba;
+  ba.mode = "sync";
+  jr::BundleAdjustmentResult r;
+  TimeOnCopiesOfTheStaticMap(state, in,
+                             [&](jr::Map* map) { r = jr::BundleAdjust(map, in.intr, ba); });
+  state.counters["keyframes"] = r.keyframes;
+  state.counters["points"] = r.points;
+  state.counters["planes"] = r.planes;
+  state.counters["residuals"] = r.residuals;
+  state.counters["iterations"] = r.iterations;
+  state.counters["success"] = r.success ? 1 : 0;
+}
+BENCHMARK(BM_BundleAdjustmentSolve)->Unit(benchmark::kMillisecond);
 
 // Every scene: default and fast preset with BA async and two threads (the configuration of the
 // fps targets), the default preset with BA sync and with one thread, with 1000 keypoints, and

@@ -59,16 +59,19 @@ std::vector<IndexPair> AllPlanePairs(const FrameFeatures& f, const LandmarkSet& 
   return out;
 }
 
+// cache: the indices of earlier frames' landmark sets (DescriptorIndexCache); the matches are
+// exactly those of a fresh index.
 MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam, const Map& map,
                                   int last_n, const std::optional<Rigid3>& predicted,
-                                  const FrameRegistrationOptions& o, uint64_t seed) {
+                                  const FrameRegistrationOptions& o, uint64_t seed,
+                                  DescriptorIndexCache* cache) {
   MatchedRegistration m;
   m.set = BuildLandmarkSet(map, last_n);
   if (!f.points.empty() && !m.set.points.empty()) {
     if (predicted && o.guided_when_predicted) {
       m.matches = MatchByProjection(f, m.set, *predicted, cam, o.projection);
     } else {
-      m.matches = MatchDescriptors(f.descriptors, m.set.descriptors, o.matcher);
+      m.matches = cache->Get(m.set.descriptors, o.matcher).Match(f.descriptors);
     }
   }
   const std::vector<IndexPair> plane_pairs =
@@ -233,6 +236,10 @@ struct Pipeline::Impl {
   std::vector<MapTrack> tracks;
   int evidence = 0;  // consecutive frames with a detection
   bool initialised = false;
+  // Frame-based registration's descriptor indices, reused while a map's local landmark set is
+  // unchanged (most frames: keyframes are added only after enough motion). 4 entries: the static
+  // map's local and full sets and two object maps'.
+  DescriptorIndexCache index_cache{4};
 };
 
 const std::vector<std::string>& Pipeline::StageNames() {
@@ -457,19 +464,20 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
   unguided.guided_when_predicted = false;
   MatchedRegistration sreg =
       RegisterToMap(f, I.cam, maps_[0], st_track.tracked_last ? o.mapping.local_keyframes : 0,
-                    st_pred, unguided, st_seed);
+                    st_pred, unguided, st_seed, &I.index_cache);
   const MatchedRegistration first_static = sreg;
   if (!sreg.reg.success && st_pred && o.registration.static_guided_fallback) {
     // Views of mostly new surfaces give many chance descriptor matches and a low inlier ratio;
     // matching by projection under the constant-velocity prediction does not.
     FrameRegistrationOptions guided = o.registration.frame;
     guided.guided_when_predicted = true;
-    sreg =
-        RegisterToMap(f, I.cam, maps_[0], o.mapping.local_keyframes, st_pred, guided, st_seed + 1);
+    sreg = RegisterToMap(f, I.cam, maps_[0], o.mapping.local_keyframes, st_pred, guided,
+                         st_seed + 1, &I.index_cache);
   }
   if (!sreg.reg.success && st_track.tracked_last) {
     // Relocalise over every keyframe before declaring the frame lost.
-    sreg = RegisterToMap(f, I.cam, maps_[0], 0, std::nullopt, unguided, st_seed + 2);
+    sreg =
+        RegisterToMap(f, I.cam, maps_[0], 0, std::nullopt, unguided, st_seed + 2, &I.index_cache);
   }
   bool static_ok = sreg.reg.success;
   std::unordered_set<int> static_outlier;
@@ -487,11 +495,11 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
     const std::optional<Rigid3> pred = tr.Predict();
     const uint64_t s = DeriveSeed(I.seed, static_cast<uint64_t>(frame) * 1024 + 2 * k + 2);
     MatchedRegistration freg = RegisterToMap(f, I.cam, maps_[k], o.mapping.local_keyframes, pred,
-                                             o.registration.object_frame, s);
+                                             o.registration.object_frame, s, &I.index_cache);
     if (!freg.reg.success && pred && o.registration.object_frame.guided_when_predicted) {
       // The prediction may be off (an abrupt motion): match by descriptors instead.
       freg = RegisterToMap(f, I.cam, maps_[k], o.mapping.local_keyframes, std::nullopt,
-                           o.registration.object_frame, s + 7);
+                           o.registration.object_frame, s + 7, &I.index_cache);
     }
     const LandmarkSet all = BuildLandmarkSet(maps_[k], 0);
     SegmentRegistrationResult seg;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 
@@ -253,6 +254,51 @@ std::vector<DescriptorMatch> DescriptorIndex::Match(const cv::Mat& query) const 
     out.push_back({i, best[i].best, std::sqrt(best[i].d1)});
   }
   return out;
+}
+
+bool SameMatcher(const MatcherOptions& a, const MatcherOptions& b) {
+  return a.method == b.method && a.ratio == b.ratio && a.mutual == b.mutual &&
+         a.max_distance == b.max_distance && a.ivf_lists == b.ivf_lists &&
+         a.ivf_probes == b.ivf_probes && a.kmeans_iterations == b.kmeans_iterations &&
+         a.kmeans_sample == b.kmeans_sample && a.exact_below == b.exact_below && a.seed == b.seed;
+}
+
+namespace {
+bool SameRows(const cv::Mat& a, const cv::Mat& b) {
+  if (a.rows != b.rows || a.cols != b.cols || a.type() != b.type()) return false;
+  const size_t row_bytes = static_cast<size_t>(a.cols) * a.elemSize();
+  for (int r = 0; r < a.rows; ++r) {
+    if (std::memcmp(a.ptr(r), b.ptr(r), row_bytes) != 0) return false;
+  }
+  return true;
+}
+}  // namespace
+
+const DescriptorIndex& DescriptorIndexCache::Get(const cv::Mat& train,
+                                                 const MatcherOptions& options) {
+  ++clock_;
+  for (Entry& e : entries_) {
+    if (SameMatcher(e.options, options) && SameRows(e.train, train)) {
+      e.last_use = clock_;
+      ++hits_;
+      return *e.index;
+    }
+  }
+  ++misses_;
+  Entry fresh;
+  fresh.index = std::make_unique<DescriptorIndex>(train, options);  // checks type and options
+  fresh.train = train.clone();
+  fresh.options = options;
+  fresh.last_use = clock_;
+  if (static_cast<int>(entries_.size()) >= std::max(1, capacity_)) {
+    auto oldest =
+        std::min_element(entries_.begin(), entries_.end(),
+                         [](const Entry& a, const Entry& b) { return a.last_use < b.last_use; });
+    *oldest = std::move(fresh);
+    return *oldest->index;
+  }
+  entries_.push_back(std::move(fresh));
+  return *entries_.back().index;
 }
 
 std::vector<DescriptorMatch> MatchDescriptors(const cv::Mat& query, const cv::Mat& train,

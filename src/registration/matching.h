@@ -4,6 +4,7 @@
 // approximate; plane association under a pose hypothesis; point matching by projection with a
 // predicted pose.
 #include <cstdint>
+#include <memory>
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
@@ -55,6 +56,36 @@ class DescriptorIndex {
   std::vector<int> original_row_;  // IVF: data_ row -> train row
   std::vector<float> centroids_;   // IVF: ivf_lists x dim
   std::vector<int> list_offsets_;  // IVF: lists + 1 offsets into data_ rows
+};
+
+// True when two matcher configurations build the same index and match the same way.
+bool SameMatcher(const MatcherOptions& a, const MatcherOptions& b);
+
+// Reuses indices across frames. Frame-based registration matches each frame against the
+// landmarks of a map's last keyframes, a set that changes only when a keyframe is added or
+// landmarks are removed; building the approximate index (k-means) cost more than the matching
+// itself. Get() returns the index of an earlier call whose train rows were byte-identical and
+// whose options were the same, otherwise builds one (keeping a copy of the rows to compare).
+// Results are exactly those of a fresh index: the index is a deterministic function of the rows
+// and the options. At most `capacity` indices are kept (least recently used dropped). Not
+// thread-safe; a returned reference is valid until the next Get().
+class DescriptorIndexCache {
+ public:
+  explicit DescriptorIndexCache(int capacity = 8) : capacity_(capacity) {}
+  const DescriptorIndex& Get(const cv::Mat& train, const MatcherOptions& options);
+  int64_t hits() const { return hits_; }
+  int64_t misses() const { return misses_; }
+
+ private:
+  struct Entry {
+    cv::Mat train;  // CV_32F copy of the rows the index was built from
+    MatcherOptions options;
+    std::unique_ptr<DescriptorIndex> index;
+    int64_t last_use = 0;
+  };
+  int capacity_;
+  int64_t clock_ = 0, hits_ = 0, misses_ = 0;
+  std::vector<Entry> entries_;
 };
 
 // Builds an index with `options` and matches (convenience for one-shot matching).

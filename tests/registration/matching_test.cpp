@@ -4,6 +4,7 @@
 
 #include <opencv2/features2d.hpp>
 
+#include "core/error.h"
 #include "registration/synthetic.h"
 
 namespace jr {
@@ -54,6 +55,49 @@ TEST(Matching, ApproximateRecallAgainstExact) {
   const auto a2 = DescriptorIndex(train, approx).Match(query);
   ASSERT_EQ(a.size(), a2.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].train, a2[i].train);
+}
+
+bool SameMatches(const std::vector<DescriptorMatch>& a, const std::vector<DescriptorMatch>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (a[i].query != b[i].query || a[i].train != b[i].train || a[i].distance != b[i].distance)
+      return false;
+  }
+  return true;
+}
+
+TEST(Matching, IndexCacheReusesOnlyIdenticalRowsAndOptionsAndMatchesAFreshIndex) {
+  Rng rng(5);
+  const cv::Mat train = test::RandomDescriptors(rng, 3000);
+  const cv::Mat query = MakeQueries(rng, train, 300, 300);
+  const MatcherOptions approx;
+  const auto fresh = MatchDescriptors(query, train, approx);
+  DescriptorIndexCache cache(2);
+  EXPECT_TRUE(SameMatches(cache.Get(train, approx).Match(query), fresh));
+  EXPECT_TRUE(SameMatches(cache.Get(train.clone(), approx).Match(query), fresh));
+  EXPECT_EQ(cache.misses(), 1);
+  EXPECT_EQ(cache.hits(), 1) << "byte-identical rows (another buffer) reuse the index";
+  // One changed value is another set: a new index, whose matches are those of a fresh one.
+  cv::Mat changed = train.clone();
+  changed.at<float>(17, 3) += 1.f;
+  EXPECT_TRUE(SameMatches(cache.Get(changed, approx).Match(query),
+                          MatchDescriptors(query, changed, approx)));
+  EXPECT_EQ(cache.misses(), 2);
+  // Other options are another index too.
+  MatcherOptions more_probes = approx;
+  more_probes.ivf_probes = 8;
+  EXPECT_TRUE(SameMatches(cache.Get(train, more_probes).Match(query),
+                          MatchDescriptors(query, train, more_probes)));
+  EXPECT_EQ(cache.misses(), 3);
+  // Capacity 2: the third index replaced the least recently used one, train with approx; so
+  // more_probes is a hit and approx again a miss.
+  cache.Get(train, more_probes);
+  EXPECT_EQ(cache.hits(), 2);
+  cache.Get(train, approx);
+  EXPECT_EQ(cache.misses(), 4);
+  // Rows of the wrong type are refused as by DescriptorIndex itself.
+  cv::Mat ints(10, 128, CV_8U, cv::Scalar(0));
+  EXPECT_THROW(cache.Get(ints, approx), Error);
 }
 
 TEST(Matching, MutualCheckKeepsTheCloserQuery) {
