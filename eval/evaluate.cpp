@@ -781,6 +781,7 @@ class Evaluator {
               {"ate_rmse_bestfit_m", nullptr},
               {"rot_rmse_bestfit_deg", nullptr},
               {"coverage", nullptr},
+              {"coverage_after_onset", nullptr},
               {"detection_latency_frames", nullptr},
               {"onset_frame", nullptr},
               {"iou_mean", NumberOrNull(iou)},
@@ -820,14 +821,24 @@ class Evaluator {
       res_.scorable = true;
     }
     if (masks_scanned_) {
-      int visible = 0, covered = 0;
+      // coverage_after_onset leaves out the frames before the object first moved, in which no
+      // method that finds objects by their motion can know it yet.
+      const int onset = onset_.count(id) ? onset_.at(id) : -1;
+      int visible = 0, covered = 0, visible_moved = 0, covered_moved = 0;
       for (int f = 0; f < n_frames_; ++f) {
         if (Visible(f, id) <= 0) continue;
         ++visible;
         covered += track.count(f) ? 1 : 0;
+        if (onset >= 0 && f >= onset) {
+          ++visible_moved;
+          covered_moved += track.count(f) ? 1 : 0;
+        }
       }
       o["visible_frames"] = visible;
       if (visible > 0) o["coverage"] = static_cast<double>(covered) / visible;
+      if (visible_moved > 0) {
+        o["coverage_after_onset"] = static_cast<double>(covered_moved) / visible_moved;
+      }
       if (m >= 0 && onset_.count(id)) {
         const int first = MapFirstFrame(m);
         if (first >= 0) o["detection_latency_frames"] = first - onset_.at(id);
@@ -1051,7 +1062,8 @@ std::string FormatSummaryTable(const Json& m) {
     os << "object   " << o["gt_id"].get<int>() << " (" << o["model"].get<std::string>() << ") map "
        << (o["map_id"].is_number() ? std::to_string(o["map_id"].get<int>()) : "-") << "  ATE "
        << num(o, "ate_rmse_m", 4) << " m  rot " << num(o, "rot_rmse_deg", 3) << " deg  best-fit "
-       << num(o, "ate_rmse_bestfit_m", 4) << " m  cov " << num(o, "coverage", 3) << "  latency "
+       << num(o, "ate_rmse_bestfit_m", 4) << " m  cov " << num(o, "coverage", 3) << " (after onset "
+       << num(o, "coverage_after_onset", 3) << ")  latency "
        << num(o, "detection_latency_frames", 0) << "  IoU " << num(o, "iou_mean", 4) << "  F1 "
        << num(o, "f1", 4) << "\n";
   }

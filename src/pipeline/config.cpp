@@ -233,9 +233,12 @@ void Describe(DetectionOptions& o, V& v) {
   v("split_by_motion", o.split_by_motion);
   v("motion_consistency_m", o.motion_consistency_m);
   v("min_group_points", o.min_group_points);
+  v("join_tracked_by_motion", o.join_tracked_by_motion);
   v("grow_to_adjacent", o.grow_to_adjacent);
   v("min_adjacent_pixels", o.min_adjacent_pixels);
   v("max_adjacent_static_inliers", o.max_adjacent_static_inliers);
+  v("min_claimed_fraction", o.min_claimed_fraction);
+  v("object_extent_margin_m", o.object_extent_margin_m);
   v("max_adjacent_size_ratio", o.max_adjacent_size_ratio);
   v("vacated_check_min_shift_m", o.vacated_check_min_shift_m);
   v("max_still_occupied", o.max_still_occupied);

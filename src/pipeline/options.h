@@ -74,11 +74,21 @@ struct DetectionOptions {
   bool split_by_motion = true;
   double motion_consistency_m = 0.03;  // m, > 0
   int min_group_points = 8;            // a new map needs this many 3D points, >= 3
+  // A moving group whose motion is the motion of an object map tracked in this frame (since the
+  // object's place before it moved, within motion_consistency_m) joins that map instead of
+  // starting a new one: parts of an object its registration did not reach.
+  bool join_tracked_by_motion = true;
   // A moving segment's group grows by touching segments (no depth jump over at least
   // min_adjacent_pixels pixel pairs) with at most max_adjacent_static_inliers static inliers.
   bool grow_to_adjacent = true;
   int min_adjacent_pixels = 20;         // >= 1
   int max_adjacent_static_inliers = 0;  // >= 0
+  // A segment an object map claimed at least this fraction of (inliers, matched segment) and
+  // that holds at most max_adjacent_static_inliers static inliers goes to that map as a whole.
+  double min_claimed_fraction = 0.25;  // >= 0; above 1 turns it off
+  // Both (whole segments, neighbours of a tracked object) need the segment's 3D points to lie
+  // within the object's extent in this frame (90th percentile landmark distance) plus this.
+  double object_extent_margin_m = 0.25;  // m, >= 0
   // Repeated texture: a candidate whose apparent motion exceeds vacated_check_min_shift_m while
   // more than max_still_occupied of its landmarks' old places still show their surface is
   // rejected (consistent wrong matches, not motion).

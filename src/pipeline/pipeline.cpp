@@ -38,6 +38,10 @@ struct MapTrack {
   void Lost() { tracked_before_last = tracked_last = false; }
   int keyframes_since_ba = 0;
   std::unique_ptr<AsyncBundleAdjuster> async;
+  // Object maps: where the object stood in the static map before it moved, as
+  // static_map_from_objectmap (the static landmarks it took over were made there). Set when the
+  // map starts from a detected motion or from init.object_mask.
+  std::optional<Rigid3> static_from_map_before_motion;
 };
 
 // Frame-based registration with the candidate matches kept (detection needs the measurements
@@ -439,6 +443,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       UpdateMap(&maps_[1], ob, o.mapping);
       I.tracks.emplace_back();
       I.tracks[1].Localised(Rigid3::Identity());
+      I.tracks[1].static_from_map_before_motion = Rigid3::Identity();  // both: camera 0
       out.camera_from_objectmap[1] = Rigid3::Identity();
       out.events.push_back("object map 1 seeded from init.object_mask at frame " +
                            std::to_string(frame));
@@ -616,6 +621,55 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         if (seg_map[sg] > 0) object_pixels[seg_map[sg]] += f.segments[sg].pixel_count;
       }
       if (any_object) {
+        // Where each tracked object is in this frame: the median of its landmarks in the camera
+        // and the 90th percentile of their distances to it. A rigid object's unmatched parts lie
+        // near its known ones; newly seen background (no static landmarks yet either) need not.
+        std::map<int, std::pair<Eigen::Vector3d, double>> extent;
+        for (size_t k = 1; k < oregs.size(); ++k) {
+          if (!oregs[k].success || maps_[k].points().empty()) continue;
+          const Rigid3 camera_from_map = oregs[k].map_from_camera.Inverse();
+          std::vector<Eigen::Vector3d> q;
+          for (const auto& [id, p] : maps_[k].points()) q.push_back(camera_from_map * p.p_in_map);
+          Eigen::Vector3d c;
+          for (int a = 0; a < 3; ++a) {
+            std::vector<double> x;
+            for (const Eigen::Vector3d& v : q) x.push_back(v[a]);
+            std::nth_element(x.begin(), x.begin() + static_cast<long>(x.size() / 2), x.end());
+            c[a] = x[x.size() / 2];
+          }
+          std::vector<double> r;
+          for (const Eigen::Vector3d& v : q) r.push_back((v - c).norm());
+          const size_t i90 = (r.size() * 9) / 10;
+          std::nth_element(r.begin(), r.begin() + static_cast<long>(i90), r.end());
+          extent[static_cast<int>(k)] = {c, r[i90] + d.object_extent_margin_m};
+        }
+        // Whether a segment's 3D points lie (median) within map m's extent.
+        auto near_object = [&](const Segment& seg, int m) {
+          auto e = extent.find(m);
+          if (e == extent.end()) return false;
+          std::vector<double> dist;
+          for (int pt : seg.points) {
+            const PointMeasurement& pm = f.points[static_cast<size_t>(pt)];
+            if (pm.has_depth) dist.push_back((pm.p_in_camera - e->second.first).norm());
+          }
+          if (dist.empty()) return true;  // nothing to judge by (an untextured face)
+          std::nth_element(dist.begin(), dist.begin() + static_cast<long>(dist.size() / 2),
+                           dist.end());
+          return dist[dist.size() / 2] <= e->second.second;
+        };
+        // A segment an object claimed part of, and no static landmark explains, is the
+        // object's as a whole (its other points are new to the map or failed the inlier test).
+        for (size_t sg = 0; sg < f.segments.size(); ++sg) {
+          if (seg_map[sg] <= 0 || inliers_of_segment[sg] > d.max_adjacent_static_inliers) continue;
+          const Segment& seg = f.segments[sg];
+          int claimed = 0;
+          for (int pt : seg.points)
+            claimed += cls.point_map[static_cast<size_t>(pt)] == seg_map[sg];
+          if (claimed < d.min_claimed_fraction * static_cast<double>(seg.points.size())) continue;
+          if (!near_object(seg, seg_map[sg])) continue;
+          for (int pt : seg.points) cls.point_map[static_cast<size_t>(pt)] = seg_map[sg];
+          if (seg.plane >= 0) cls.plane_map[static_cast<size_t>(seg.plane)] = seg_map[sg];
+        }
         if (!adjacency) adjacency = SegmentAdjacency(f.segment_labels, depth);
         bool grew = true;
         while (grew) {
@@ -628,8 +682,9 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
               if (m <= 0 || seg_map[static_cast<size_t>(to)] >= 0 ||
                   inliers_of_segment[static_cast<size_t>(to)] > d.max_adjacent_static_inliers ||
                   f.segments[static_cast<size_t>(to)].pixel_count >
-                      d.max_adjacent_size_ratio * object_pixels[m]) {
-                continue;  // a large neighbour is the support (table, floor), not the object
+                      d.max_adjacent_size_ratio * object_pixels[m] ||
+                  !near_object(f.segments[static_cast<size_t>(to)], m)) {
+                continue;  // a large or far neighbour is the support (table, floor), not the object
               }
               seg_map[static_cast<size_t>(to)] = m;
               object_pixels[m] += f.segments[static_cast<size_t>(to)].pixel_count;
@@ -820,8 +875,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         }
       }
       std::vector<LandmarkId> moved_out;
+      bool joined_any = false;
       for (const Group& g : groups) {
-        if (static_cast<int>(maps_.size()) - 1 >= d.max_object_maps) break;
         MapUpdateInput in;
         in.frame = frame;
         in.timestamp = timestamp;
@@ -846,6 +901,42 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
             in.planes.push_back(static_cast<int>(i));
           }
         }
+        // Parts of a tracked object that its registration missed move like it: since the place
+        // the object stood in before it moved, static_from_camera = static_from_map_before *
+        // map_from_camera (this frame). Join the best such map.
+        if (d.join_tracked_by_motion) {
+          std::vector<Eigen::Vector3d> a, b;
+          for (int m : g.members) {
+            a.insert(a.end(), cands[m].p_cam.begin(), cands[m].p_cam.end());
+            b.insert(b.end(), cands[m].p_map.begin(), cands[m].p_map.end());
+          }
+          MapId join = -1;
+          double best = d.motion_consistency_m;
+          for (size_t k = 1; k < oregs.size(); ++k) {
+            const auto& before = I.tracks[k].static_from_map_before_motion;
+            if (!oregs[k].success || !before || a.empty()) continue;
+            const Rigid3 T = *before * oregs[k].map_from_camera;
+            std::vector<double> r;
+            for (size_t i = 0; i < a.size(); ++i) r.push_back((T * a[i] - b[i]).norm());
+            std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+            if (r[r.size() / 2] < best) best = r[r.size() / 2], join = static_cast<MapId>(k);
+          }
+          if (join > 0) {
+            for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = join;
+            for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = join;
+            for (int m : g.members) {
+              const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
+              moved_out.insert(moved_out.end(), l.begin(), l.end());
+            }
+            out.events.push_back(std::to_string(segs.size()) + " moving segment(s), " +
+                                 std::to_string(n3d) + " 3D points joined object map " +
+                                 std::to_string(join) + " by its motion at frame " +
+                                 std::to_string(frame));
+            joined_any = true;
+            continue;
+          }
+        }
+        if (static_cast<int>(maps_.size()) - 1 >= d.max_object_maps) continue;
         const MapId id = static_cast<MapId>(maps_.size());
         maps_.emplace_back(id);
         maps_.back().created_frame = frame;
@@ -853,6 +944,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         I.tracks.emplace_back();
         MapTrack& tr = I.tracks.back();
         tr.Localised(Rigid3::Identity());
+        if (g.has_motion) tr.static_from_map_before_motion = g.motion;
         if (o.ba.async()) tr.async = std::make_unique<AsyncBundleAdjuster>(I.cam, o.ba);
         for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = id;
         for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = id;
@@ -866,10 +958,10 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
                              " segment(s), " + std::to_string(n3d) + " 3D points");
         detected = true;
       }
-      if (detected) I.evidence = 0;
+      if (detected || joined_any) I.evidence = 0;
       // Beyond the paper (a): the new objects' landmarks leave the static map, with the static
       // keyframe segments mostly made of them.
-      if (detected && d.move_static_landmarks && !moved_out.empty()) {
+      if ((detected || joined_any) && d.move_static_landmarks && !moved_out.empty()) {
         const std::set<LandmarkId> gone(moved_out.begin(), moved_out.end());
         std::vector<LandmarkId> points(gone.begin(), gone.end()), planes;
         for (const Keyframe& kf : maps_[0].keyframes()) {

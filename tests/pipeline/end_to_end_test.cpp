@@ -152,5 +152,49 @@ TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
   EXPECT_GT(obj["f1"].get<double>(), 0.6);
 }
 
+// object_dominant_view: a big box fills much of the view and starts to move at frame 15; at
+// frame 20 a part of it that its map's registration had not reached is detected as moving. That
+// part moves exactly as the tracked box does (since the place the box stood before it moved), so
+// it joins map 1 (detection.join_tracked_by_motion) instead of starting a second object map.
+TEST(EndToEndObjectDominant, PartsMovingLikeATrackedObjectJoinItsMap) {
+  test::TempDir tmp;
+  Render("object_dominant_view", 24, tmp / "seq");
+  const RunSummary joined = RunOn(tmp / "seq", tmp / "joined", {"ba.mode=sync"});
+  const RunSummary apart =
+      RunOn(tmp / "seq", tmp / "apart", {"ba.mode=sync", "detection.join_tracked_by_motion=false"});
+  EXPECT_EQ(joined.maps, 2);
+  EXPECT_EQ(apart.maps, 3);
+  const Json a = Eval(tmp / "joined", tmp / "seq");
+  const Json b = Eval(tmp / "apart", tmp / "seq");
+  ASSERT_EQ(a["objects"].size(), 1u);
+  ASSERT_FALSE(a["objects"][0]["map_id"].is_null());
+  EXPECT_GT(a["objects"][0]["f1"].get<double>(), b["objects"][0]["f1"].get<double>());
+}
+
+// paper_scene2_robot_toy: the toy's texture gives few keypoints and its registration few
+// inliers. A segment the object map claimed part of (at least detection.min_claimed_fraction),
+// that holds no static inlier and lies within the object's extent, goes to the object whole;
+// without that rule most of the toy's points stay static.
+TEST(EndToEndScene2, WholeSegmentClaimRaisesObjectF1WithoutContamination) {
+  test::TempDir tmp;
+  Render("paper_scene2_robot_toy", 40, tmp / "seq");
+  RunOn(tmp / "seq", tmp / "claim", {"ba.mode=sync"});
+  RunOn(tmp / "seq", tmp / "inliers", {"ba.mode=sync", "detection.min_claimed_fraction=2"});
+  const Json a = Eval(tmp / "claim", tmp / "seq");
+  const Json b = Eval(tmp / "inliers", tmp / "seq");
+  ASSERT_FALSE(a["objects"][0]["map_id"].is_null());
+  ASSERT_FALSE(b["objects"][0]["map_id"].is_null());
+  EXPECT_GT(a["objects"][0]["f1"].get<double>(), b["objects"][0]["f1"].get<double>() + 0.05);
+  // The object map takes in no background (the static map's contamination is its landmarks made
+  // on the toy before it moved, which this rule does not touch).
+  const int object_map = a["objects"][0]["map_id"].get<int>();
+  for (const Json& map : a["maps"]) {
+    if (map["map_id"].get<int>() == object_map) {
+      ASSERT_FALSE(map["contamination"].is_null());
+      EXPECT_LE(map["contamination"].get<double>(), 0.02) << map.dump();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace jr
