@@ -718,25 +718,75 @@ class Evaluator {
             if (id == id0) map_from_object = cfm.Inverse() * g;
           }
         }
-        const Rigid3 pred = cfm * *map_from_object;
-        size_t best = 0;
-        for (size_t i = 1; i < cands.size(); ++i) {
-          if ((cands[i].second.translation - pred.translation).norm() <
-              (cands[best].second.translation - pred.translation).norm()) {
-            best = i;
+        attributed[Nearest(cands, cfm * *map_from_object)][f] = cfm;
+      }
+      // Poses from before the map's detection (objects_history/), scored apart with the same
+      // offset; frames with an online pose keep it.
+      std::map<int, std::map<int, Rigid3>> history;
+      auto h = run_.object_histories.find(m);
+      if (m >= 0 && map_from_object && h != run_.object_histories.end()) {
+        for (const auto& [f, cfm] : PosesByFrame(h->second, seq_, tol_, nullptr)) {
+          if (run_poses.count(f)) continue;
+          std::vector<std::pair<int, Rigid3>> cands;
+          for (int id : inst) {
+            const auto g = GtCameraFromObject(id, f);
+            if (g) cands.emplace_back(id, *g);
           }
+          if (!cands.empty()) history[Nearest(cands, cfm * *map_from_object)][f] = cfm;
         }
-        attributed[cands[best].first][f] = cfm;
       }
       for (int id : inst) {
-        out.push_back(OneObject(id, c, m, map_from_object.value_or(Rigid3()), attributed[id],
-                                iou_of_class[c], &pose_csv));
+        Json o = OneObject(id, c, m, map_from_object.value_or(Rigid3()), attributed[id],
+                           iou_of_class[c], &pose_csv);
+        if (h != run_.object_histories.end() && map_from_object) {
+          AddHistoryMetrics(id, *map_from_object, attributed[id], history[id], &o);
+        }
+        out.push_back(std::move(o));
       }
     }
     res_.side_files["objects.csv"] = pose_csv.str();
     if (!contingency_.empty()) res_.side_files["iou.csv"] = iou_csv.str();
     return out;
   }
+  // The instance whose ground-truth pose is nearest to pred (cands not empty).
+  static int Nearest(const std::vector<std::pair<int, Rigid3>>& cands, const Rigid3& pred) {
+    size_t best = 0;
+    for (size_t i = 1; i < cands.size(); ++i) {
+      if ((cands[i].second.translation - pred.translation).norm() <
+          (cands[best].second.translation - pred.translation).norm()) {
+        best = i;
+      }
+    }
+    return cands[best].first;
+  }
+
+  // Metrics of the online track together with the poses from before the detection: coverage,
+  // translation and rotation RMSE under the online track's offset.
+  void AddHistoryMetrics(int id, const Rigid3& map_from_object, const std::map<int, Rigid3>& track,
+                         const std::map<int, Rigid3>& history, Json* o) const {
+    std::map<int, Rigid3> all = history;
+    for (const auto& [f, p] : track) all[f] = p;
+    std::vector<double> te, re;
+    for (const auto& [f, cfm] : all) {
+      const Rigid3 g = *GtCameraFromObject(id, f);
+      const Rigid3 p = cfm * map_from_object;
+      te.push_back((p.translation - g.translation).norm());
+      re.push_back(RotationAngle(p.Inverse() * g) * kRadToDeg);
+    }
+    (*o)["frames_with_history"] = all.size();
+    (*o)["ate_rmse_with_history_m"] = te.empty() ? Json(nullptr) : Json(Rms(te));
+    (*o)["rot_rmse_with_history_deg"] = re.empty() ? Json(nullptr) : Json(Rms(re));
+    if (masks_scanned_) {
+      int visible = 0, covered = 0;
+      for (int f = 0; f < n_frames_; ++f) {
+        if (Visible(f, id) <= 0) continue;
+        ++visible;
+        covered += all.count(f) ? 1 : 0;
+      }
+      if (visible > 0) (*o)["coverage_with_history"] = static_cast<double>(covered) / visible;
+    }
+  }
+
   std::optional<Rigid3> GtCameraFromObject(int id, int f) const {
     auto it = gt_.world_from_object.find(id);
     if (it == gt_.world_from_object.end() || f >= static_cast<int>(it->second.size()))

@@ -326,6 +326,10 @@ RunFolder LoadRunFolder(const fs::path& dir) {
     JR_CHECK(id > 0, p.string(), ": object maps are numbered from 1 (map 0 is camera.txt)");
     run.objects[id] = ReadTumTrajectory(p);
   }
+  for (const auto& [id, p] : NumberedFiles(dir / "objects_history", ".txt", &run.warnings)) {
+    JR_CHECK(id > 0, p.string(), ": object maps are numbered from 1");
+    run.object_histories[id] = ReadTumTrajectory(p);
+  }
   if (auto t = ReadIfExists(dir / "labels.csv"))
     run.labels = ParseLabelsCsv(*t, (dir / "labels.csv").string());
   run.label_images = NumberedFiles(dir / "labels", ".png", &run.warnings);

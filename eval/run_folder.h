@@ -61,6 +61,8 @@ struct RunFolder {
   std::optional<std::vector<StampedPose>> camera;     // camera.txt: world_from_camera
   std::map<int, std::vector<StampedPose>> keyframes;  // keyframes/<map>.txt: map_from_camera
   std::map<int, std::vector<StampedPose>> objects;    // objects/<map>.txt: camera_from_objectmap
+  // objects_history/<map>.txt: camera_from_objectmap before the map's detection (optional)
+  std::map<int, std::vector<StampedPose>> object_histories;
   std::optional<std::vector<LabelRow>> labels;        // labels.csv
   std::map<int, std::filesystem::path> label_images;  // labels/<frame>.png by frame index
   std::optional<std::vector<MapStatsRow>> map_stats;  // map_stats.csv

@@ -113,7 +113,14 @@ def object_rows(rows, scene, m, f1_min, pose):
         check(rows, scene, f"{name}: rotation RMSE <= 2 deg", fmt(r, 2) + " deg",
               r is not None and r <= 2.0)
         cov = o["coverage"]
-        check(rows, scene, f"{name}: object coverage >= 0.9", fmt(cov), cov is not None and cov >= 0.9)
+        check(rows, scene, f"{name}: object coverage >= 0.9 (online poses)",
+              f"{fmt(cov)} (after onset {fmt(o.get('coverage_after_onset'))})",
+              cov is not None and cov >= 0.9)
+        hist = o.get("coverage_with_history")
+        check(rows, scene, f"{name}: object coverage >= 0.9 with objects_history (before detection)",
+              f"{fmt(hist)} (t RMSE {fmt(o.get('ate_rmse_with_history_m') and o['ate_rmse_with_history_m'] * 100, 2)} cm, "
+              f"rot RMSE {fmt(o.get('rot_rmse_with_history_deg'), 2)} deg)",
+              hist is not None and hist >= 0.9)
 
 
 def scene3_rows(rows, scene, run, seq, m):

@@ -42,6 +42,7 @@ struct MapTrack {
   // static_map_from_objectmap (the static landmarks it took over were made there). Set when the
   // map starts from a detected motion or from init.object_mask.
   std::optional<Rigid3> static_from_map_before_motion;
+  int history_first_frame = -1;  // first frame of the static landmarks the object took over
 };
 
 // Frame-based registration with the candidate matches kept (detection needs the measurements
@@ -944,7 +945,17 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         I.tracks.emplace_back();
         MapTrack& tr = I.tracks.back();
         tr.Localised(Rigid3::Identity());
-        if (g.has_motion) tr.static_from_map_before_motion = g.motion;
+        if (g.has_motion) {
+          tr.static_from_map_before_motion = g.motion;
+          int first = frame;
+          for (int m : g.members) {
+            for (LandmarkId l : cands[static_cast<size_t>(m)].matched_landmarks) {
+              auto it = maps_[0].points().find(l);
+              if (it != maps_[0].points().end()) first = std::min(first, it->second.first_frame);
+            }
+          }
+          tr.history_first_frame = first;
+        }
         if (o.ba.async()) tr.async = std::make_unique<AsyncBundleAdjuster>(I.cam, o.ba);
         for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = id;
         for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = id;
@@ -1051,6 +1062,18 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
 
   make_labels();
   finish(out);
+  return out;
+}
+
+std::vector<ObjectHistory> Pipeline::ObjectHistories() const {
+  std::vector<ObjectHistory> out;
+  for (size_t k = 1; k < maps_.size() && k < impl_->tracks.size(); ++k) {
+    const MapTrack& tr = impl_->tracks[k];
+    if (!tr.static_from_map_before_motion || tr.history_first_frame < 0) continue;
+    if (tr.history_first_frame >= maps_[k].created_frame) continue;
+    out.push_back({static_cast<MapId>(k), tr.history_first_frame, maps_[k].created_frame,
+                   *tr.static_from_map_before_motion});
+  }
   return out;
 }
 

@@ -47,6 +47,18 @@ struct FrameOutput {
   std::vector<std::string> events;  // map creation, relocalisation, BA merges
 };
 
+// Where an object map's object stood before it was detected (beyond the paper): its landmarks
+// were static-map landmarks from first_frame on, so until created_frame the object stood still
+// at static_from_objectmap in the static map. camera_from_objectmap of a frame j in between is
+// inverse(world_from_camera(j)) * static_from_objectmap. Known only for maps started from a
+// detected motion whose static landmarks it took over.
+struct ObjectHistory {
+  MapId map = -1;
+  int first_frame = -1;    // first frame of the static landmarks the object took over
+  int created_frame = -1;  // the map exists from here on (online poses)
+  Rigid3 static_from_objectmap;
+};
+
 class Pipeline {
  public:
   // vocab may be null (no VLAD: segment-based registration finds nothing). init_object_mask:
@@ -63,6 +75,7 @@ class Pipeline {
   std::vector<std::string> Finish();
 
   const std::vector<Map>& maps() const { return maps_; }
+  std::vector<ObjectHistory> ObjectHistories() const;
 
   // Stage names, in the order of FrameOutput::timings_ms (timings.csv columns).
   static const std::vector<std::string>& StageNames();

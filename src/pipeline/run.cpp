@@ -95,6 +95,7 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   timings_csv << ",total\n";
   std::vector<StampedPose> camera;
   std::map<MapId, std::vector<StampedPose>> objects;
+  std::map<int, StampedPose> camera_of_frame;  // frame -> world_from_camera, localised frames
   RunSummary sum;
   Progress progress("run", n, ro.progress);
   for (int i = 0; i < n; ++i) {
@@ -121,7 +122,10 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
     sum.ok += out.status == "ok";
     sum.lost += out.status == "lost";
     sum.skipped += out.status == "skipped";
-    if (out.world_from_camera) camera.push_back({ts, *out.world_from_camera});
+    if (out.world_from_camera) {
+      camera.push_back({ts, *out.world_from_camera});
+      camera_of_frame[i] = {ts, *out.world_from_camera};
+    }
     for (const auto& [m, pose] : out.camera_from_objectmap) objects[m].push_back({ts, pose});
     for (const LabelRow& l : out.labels) {
       labels_csv << i << "," << tss << "," << (l.has_depth ? "point3d" : "point2d") << ","
@@ -158,6 +162,23 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
     if (m == 0) continue;
     WriteFileAtomic(dir / "objects" / (std::to_string(m) + ".txt"),
                     FormatTumTrajectory(traj, "camera_from_objectmap of map " + std::to_string(m)));
+  }
+  // Where each detected object stood before it moved (Pipeline::ObjectHistories), for the
+  // frames before its map existed in which the camera was localised: not online estimates.
+  for (const ObjectHistory& h : pipe.ObjectHistories()) {
+    std::vector<StampedPose> traj;
+    for (int j = h.first_frame; j < h.created_frame; ++j) {
+      auto it = camera_of_frame.find(j);
+      if (it == camera_of_frame.end()) continue;
+      traj.push_back({it->second.timestamp, it->second.pose.Inverse() * h.static_from_objectmap});
+    }
+    if (traj.empty()) continue;
+    fs::create_directories(dir / "objects_history");
+    WriteFileAtomic(
+        dir / "objects_history" / (std::to_string(h.map) + ".txt"),
+        FormatTumTrajectory(traj, "camera_from_objectmap of map " + std::to_string(h.map) +
+                                      " before its detection (where it stood in the "
+                                      "static map; not online)"));
   }
   WriteFileAtomic(dir / "labels.csv", labels_csv.str());
   WriteFileAtomic(dir / "map_stats.csv", stats_csv.str());

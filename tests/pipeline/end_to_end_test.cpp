@@ -150,6 +150,15 @@ TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
   EXPECT_LT(m["camera"]["ate_rmse_m"].get<double>(), 0.015);
   EXPECT_LT(obj["ate_rmse_m"].get<double>(), 0.02);
   EXPECT_GT(obj["f1"].get<double>(), 0.6);
+  // The box stood in the static map from frame 0 until it moved: objects_history/ holds its
+  // poses before the detection, scored apart, close to the truth.
+  EXPECT_TRUE(fs::exists(tmp / "run" / "objects_history" /
+                         (std::to_string(obj["map_id"].get<int>()) + ".txt")));
+  ASSERT_TRUE(obj.contains("coverage_with_history"));
+  EXPECT_GT(obj["coverage_with_history"].get<double>(), obj["coverage"].get<double>());
+  EXPECT_EQ(obj["frames_with_history"].get<int>(), 20);
+  EXPECT_LT(obj["ate_rmse_with_history_m"].get<double>(), 0.02);
+  EXPECT_LT(obj["rot_rmse_with_history_deg"].get<double>(), 2.0);
 }
 
 // object_dominant_view: a big box fills much of the view and starts to move at frame 15; at
