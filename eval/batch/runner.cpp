@@ -384,7 +384,7 @@ BatchPlan PrepareBatchPlan(const BatchOptions& o) {
   BatchPlan plan;
   plan.manifest = LoadManifest(o.manifest);
   const Manifest& m = plan.manifest;
-  plan.defaults = QueryDefaults(o, m);
+  plan.defaults = o.run_defaults ? *o.run_defaults : QueryDefaults(o, m);
   // Every config first: unknown keys and wrong types fail before anything is rendered or run.
   const std::vector<Json> points = ExpandGrid(m);
   std::vector<Json> configs;

@@ -24,8 +24,12 @@ struct BatchOptions {
   std::filesystem::path cache_dir;   // rendered scenes; empty: the manifest's, else DIR/cache
   std::filesystem::path jointrecon;  // the binary for render, eval and (by default) run
   // Replaces "<jointrecon> run"; it gets "SEQ --out RUN --config C [--seed S]" and must answer
-  // "SEQ --print-config" with the default config JSON on stdout (without reading SEQ). Empty: {jointrecon, "run"}.
+  // "SEQ --print-config" with the default config JSON on stdout (without reading SEQ). Empty:
+  // {jointrecon, "run"}.
   std::vector<std::string> run_command;
+  // The run command's --print-config output when the caller has it in-process (the batch is the
+  // same binary as the default run command); saves one process start per batch. Unset: asked.
+  std::optional<Json> run_defaults;
   std::string renderer_version;  // part of the scene cache key
   bool progress = true;          // one line per finished run on stderr
   void Check() const;

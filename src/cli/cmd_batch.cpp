@@ -8,6 +8,7 @@
 #include "core/log.h"
 #include "eval/batch/process.h"
 #include "eval/batch/runner.h"
+#include "pipeline/config.h"
 #include "render/render_sequence.h"
 
 namespace jr::cli {
@@ -71,6 +72,9 @@ int CmdBatch(int argc, char** argv) {
   opt.jointrecon = batch::SelfExecutable();
   if (const char* rc = std::getenv("JR_BATCH_RUN_COMMAND"); rc && *rc) {
     opt.run_command = batch::SplitCommand(rc);
+  } else {
+    // The default run command is this binary's `run`: its --print-config is computed here.
+    opt.run_defaults = ResolvePipelineConfig("", {}).json;
   }
   opt.renderer_version = kRendererVersion;
   opt.progress = !p.Has("quiet");

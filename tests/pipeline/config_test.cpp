@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "io/json.h"
 #include "support/test_util.h"
 
 namespace jr {
@@ -28,6 +29,16 @@ TEST(PipelineConfig, DefaultsRoundTrip) {
   EXPECT_EQ(j["registration"]["frame"]["matcher"]["method"], "approximate");
   const PipelineOptions back = PipelineOptionsFromJson(j, "test");
   EXPECT_EQ(PipelineOptionsToJson(back), j);
+}
+
+// `jointrecon batch` computes the default run command's defaults in-process instead of starting
+// `run SEQ --print-config`; the two must be the same JSON, or run ids would differ between them.
+TEST(PipelineConfig, InProcessDefaultsEqualPrintConfigOfTheRunCommand) {
+  std::string out;
+  const std::string cmd = (test::BinDir() / "jointrecon").string() +
+                          " run /nonexistent-sequence --print-config 2>/dev/null";
+  ASSERT_EQ(test::RunCommand(cmd, &out), 0) << out;
+  EXPECT_EQ(ParseJsonText(out, "print-config"), ResolvePipelineConfig("", {}).json);
 }
 
 TEST(PipelineConfig, SetOverridesAndConfigFileMergeInOrder) {
