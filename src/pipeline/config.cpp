@@ -204,6 +204,17 @@ void Describe(SegmentRegistrationOptions& o, V& v) {
   v("agreement_ratio", o.agreement_ratio);
 }
 template <class V>
+void Describe(PlaneHypothesisOptions& o, V& v) {
+  v("max_angle_mismatch_deg", o.max_angle_mismatch_deg);
+  v("max_centroid_distance_m", o.max_centroid_distance_m);
+  v("max_behind_tolerance_m", o.max_behind_tolerance_m);
+  v("max_frame_planes", o.max_frame_planes);
+  v("max_hypotheses", o.max_hypotheses);
+  v("distinct_translation_m", o.distinct_translation_m);
+  v("distinct_rotation_deg", o.distinct_rotation_deg);
+  v("degeneracy", o.degeneracy);
+}
+template <class V>
 void Describe(RegistrationConfig& o, V& v) {
   v("frame", o.frame);
   v("object_frame", o.object_frame);
@@ -212,6 +223,9 @@ void Describe(RegistrationConfig& o, V& v) {
   v("segment_based", o.segment_based);
   v("fuse_max_translation_m", o.fuse_max_translation_m);
   v("fuse_max_rotation_deg", o.fuse_max_rotation_deg);
+  v("plane_relocalisation", o.plane_relocalisation);
+  v("plane_hypotheses", o.plane_hypotheses);
+  v("plane_verification", o.plane_verification);
 }
 template <class V>
 void Describe(KeyframePolicyOptions& o, V& v) {

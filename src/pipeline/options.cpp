@@ -8,6 +8,8 @@ void RegistrationConfig::Check() const {
   frame.Check();
   object_frame.Check();
   segment.Check();
+  plane_hypotheses.Check();
+  plane_verification.Check();
   JR_CHECK(fuse_max_translation_m > 0, "registration.fuse_max_translation_m must be > 0");
   JR_CHECK(fuse_max_rotation_deg > 0, "registration.fuse_max_rotation_deg must be > 0");
 }

@@ -7,6 +7,7 @@
 #include "frontend/frontend.h"
 #include "mapping/bundle_adjustment.h"
 #include "mapping/map.h"
+#include "registration/plane_hypotheses.h"
 #include "registration/registration.h"
 
 namespace jr {
@@ -32,6 +33,16 @@ inline FrameRegistrationOptions DefaultStaticFrameRegistration() {
   o.ransac.min_inliers = 30;
   return o;
 }
+// Verifying a plane-triplet hypothesis (RegistrationConfig::plane_relocalisation): matching by
+// projection under an exact-geometry pose, so a tight radius, and the paper's 0.4 inlier ratio
+// (under a wrong hypothesis the nearest descriptors in the radius are chance matches).
+inline FrameRegistrationOptions DefaultPlaneHypothesisVerification() {
+  FrameRegistrationOptions o = DefaultObjectFrameRegistration();
+  o.projection.radius_px = 10.0;
+  o.predicted_planes = PlaneMatchOptions{5.0, 0.03};
+  o.ransac.min_inlier_ratio = 0.4;
+  return o;
+}
 inline SegmentRegistrationOptions DefaultObjectSegmentRegistration() {
   SegmentRegistrationOptions o;
   o.segment_ransac.min_matches = 6;
@@ -55,6 +66,13 @@ struct RegistrationConfig {
   bool segment_based = true;
   double fuse_max_translation_m = 0.02;  // > 0
   double fuse_max_rotation_deg = 2.0;    // > 0
+  // Beyond the paper: an object map that neither registration found (a large rotation leaves
+  // SIFT no correct match) is tried under pose hypotheses from triplets of its plane landmarks
+  // matched to frame planes (registration/plane_hypotheses.h); each is verified by matching by
+  // projection and RANSAC (plane_verification), and the verified one with most inliers wins.
+  bool plane_relocalisation = true;
+  PlaneHypothesisOptions plane_hypotheses;
+  FrameRegistrationOptions plane_verification = DefaultPlaneHypothesisVerification();
   void Check() const;
 };
 

@@ -12,6 +12,7 @@
 #include "frontend/frontend.h"
 #include "geometry/align.h"
 #include "registration/matching.h"
+#include "registration/plane_hypotheses.h"
 
 namespace jr {
 
@@ -86,6 +87,44 @@ MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam,
   return m;
 }
 
+// Relocalisation of an object map under plane-triplet hypotheses (RegistrationConfig::
+// plane_relocalisation): frame planes that are not inliers of the static registration, matched
+// to the map's plane landmarks; each hypothesis verified by matching by projection and RANSAC.
+// The verified hypothesis with most inliers wins; unsuccessful result when none verifies.
+RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intrinsics& cam,
+                                             const LandmarkSet& map,
+                                             const RegistrationResult* static_reg,
+                                             const RegistrationConfig& o, uint64_t seed) {
+  RegistrationResult best;
+  best.reason = "no plane hypothesis verified";
+  if (map.planes.size() < 3 || map.points.empty() || f.planes.size() < 3) return best;
+  std::unordered_set<int> static_planes;
+  if (static_reg) {
+    for (const MeasurementLandmark& m : static_reg->plane_inliers)
+      static_planes.insert(m.measurement);
+  }
+  std::vector<int> candidates;
+  for (int i = 0; i < static_cast<int>(f.planes.size()); ++i) {
+    if (!static_planes.count(i)) candidates.push_back(i);
+  }
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const PointLandmark& p : map.points) centroid += p.p_in_map;
+  centroid /= static_cast<double>(map.points.size());
+  const std::vector<PlaneHypothesis> hyps =
+      PlaneTripletHypotheses(f.planes, candidates, map.planes, centroid, o.plane_hypotheses);
+  const FrameRegistrationOptions& v = o.plane_verification;
+  for (size_t h = 0; h < hyps.size(); ++h) {
+    const Rigid3& T = hyps[h].map_from_camera;
+    const std::vector<DescriptorMatch> matches = MatchByProjection(f, map, T, cam, v.projection);
+    const std::vector<IndexPair> planes = MatchPlanes(f.planes, map.planes, T, v.predicted_planes);
+    RegistrationResult r = RegisterMatches(f, cam, map, matches, planes, v.ransac, seed + h);
+    LogDebug("  plane hypothesis ", h, " (cost ", hyps[h].cost, "): ", r.success ? "ok" : r.reason,
+             " (", r.num_matched, " matched, ", r.num_inliers, " inliers)");
+    if (r.success && (!best.success || r.num_inliers > best.num_inliers)) best = std::move(r);
+  }
+  return best;
+}
+
 bool PosesAgree(const Rigid3& a, const Rigid3& b, double max_t, double max_rot_deg) {
   const Rigid3 d = a.Inverse() * b;
   return d.translation.norm() <= max_t && RotationAngle(d) * 180.0 / M_PI <= max_rot_deg;
@@ -99,6 +138,7 @@ struct ObjectRegistration {
   std::vector<int> matched_segments;
   int num_inliers = 0;
   bool by_segments = false;
+  bool by_planes = false;  // relocalised under a plane-triplet hypothesis
 };
 
 ObjectRegistration FuseObjectRegistrations(const RegistrationResult& frame_reg,
@@ -514,6 +554,26 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       seg = RegisterSegments(f, I.cam, all, o.registration.segment, s + 1);
     }
     oregs[k] = FuseObjectRegistrations(freg.reg, seg, o.registration, o.min_object_inliers);
+    if (!oregs[k].success && o.registration.plane_relocalisation) {
+      const RegistrationResult pl = RegisterByPlaneHypotheses(
+          f, I.cam, all, static_ok ? &sreg.reg : nullptr, o.registration, s + 11);
+      if (pl.success) {
+        oregs[k] = FuseObjectRegistrations(pl, SegmentRegistrationResult{}, o.registration,
+                                           o.min_object_inliers);
+        oregs[k].by_planes = oregs[k].success;
+        // The frame planes associated with the map's planes under the verified pose are the
+        // object's faces: their segments are matched segments (Algorithm 1 gives them to the
+        // object whole), so the map grows by the new view instead of by the few point inliers.
+        for (const MeasurementLandmark& m : oregs[k].plane_inliers) {
+          const int seg_id = f.planes[static_cast<size_t>(m.measurement)].segment;
+          if (seg_id >= 0 &&
+              std::find(oregs[k].matched_segments.begin(), oregs[k].matched_segments.end(),
+                        seg_id) == oregs[k].matched_segments.end()) {
+            oregs[k].matched_segments.push_back(seg_id);
+          }
+        }
+      }
+    }
     LogDebug("frame ", frame, " object map ", k, ": frame-based ",
              freg.reg.success ? "ok" : freg.reg.reason, " (", freg.reg.num_matched, " matched, ",
              freg.reg.num_inliers, " inliers), segment-based ",
@@ -521,10 +581,12 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
              seg.registration.num_matched, " matched, ", seg.registration.num_inliers, " inliers, ",
              seg.attempts.size(), " attempts, ", seg.matched_segments.size(),
              " matched segments), landmarks ", all.points.size());
-    if (oregs[k].success && !tr.tracked_last) {
+    if (oregs[k].success && (!tr.tracked_last || oregs[k].by_planes)) {
       out.events.push_back("object map " + std::to_string(k) + " relocalised at frame " +
                            std::to_string(frame) +
-                           (oregs[k].by_segments ? " (segment-based)" : " (frame-based)"));
+                           (oregs[k].by_planes     ? " (plane hypotheses)"
+                            : oregs[k].by_segments ? " (segment-based)"
+                                                   : " (frame-based)"));
     }
   }
   ms["object_registration"] = t_obj.ElapsedMs();

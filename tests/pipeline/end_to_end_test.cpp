@@ -3,7 +3,9 @@
 // Also: determinism under BA sync, and per-frame bad input that must not stop the run.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
@@ -159,6 +161,49 @@ TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
   EXPECT_EQ(obj["frames_with_history"].get<int>(), 20);
   EXPECT_LT(obj["ate_rmse_with_history_m"].get<double>(), 0.02);
   EXPECT_LT(obj["rot_rmse_with_history_deg"].get<double>(), 2.0);
+}
+
+// The per-frame pose errors of ground-truth object `gt_id` in RUN/metrics.objects.csv: frame ->
+// (translation error m, rotation error deg).
+std::map<int, std::pair<double, double>> ObjectErrors(const fs::path& run, int gt_id) {
+  std::map<int, std::pair<double, double>> out;
+  std::ifstream in(run / "metrics.objects.csv");
+  std::string line;
+  std::getline(in, line);  // gt_id,map_id,frame,trans_err_m,rot_err_deg,...
+  while (std::getline(in, line)) {
+    int id = 0, map = 0, frame = 0;
+    double t = 0, r = 0;
+    if (std::sscanf(line.c_str(), "%d,%d,%d,%lf,%lf", &id, &map, &frame, &t, &r) == 5 &&
+        id == gt_id) {
+      out[frame] = {t, r};
+    }
+  }
+  return out;
+}
+
+// paper_scene1_desk_discrete: at frame 45 the box turns by 50 degrees while the camera jumps, and
+// SIFT finds no correct match between the new view and the box's map. Pose hypotheses from
+// triplets of the box's faces (registration.plane_relocalisation), verified by matching by
+// projection, find it in that frame; without them the box is lost from frame 45.
+TEST(EndToEndScene1, PlaneHypothesesKeepTheBoxThroughItsFiftyDegreeTurn) {
+  test::TempDir tmp;
+  Render("paper_scene1_desk_discrete", 47, tmp / "seq");
+  const RunSummary with = RunOn(tmp / "seq", tmp / "planes", {"ba.mode=sync"});
+  RunOn(tmp / "seq", tmp / "none", {"ba.mode=sync", "registration.plane_relocalisation=false"});
+  EXPECT_EQ(with.maps, 2);
+  Eval(tmp / "planes", tmp / "seq");
+  Eval(tmp / "none", tmp / "seq");
+  const auto a = ObjectErrors(tmp / "planes", 1), b = ObjectErrors(tmp / "none", 1);
+  for (int frame : {45, 46}) {
+    ASSERT_TRUE(a.count(frame)) << "frame " << frame << " not localised with plane hypotheses";
+    EXPECT_LT(a.at(frame).first, 0.01) << frame;
+    EXPECT_LT(a.at(frame).second, 2.0) << frame;
+  }
+  EXPECT_FALSE(b.count(45)) << "the box was found at frame 45 without plane hypotheses";
+  bool event = false;
+  for (const std::string& e : with.events)
+    event |= e.find("(plane hypotheses)") != std::string::npos;
+  EXPECT_TRUE(event);
 }
 
 // object_dominant_view: a big box fills much of the view and starts to move at frame 15; at
