@@ -208,6 +208,116 @@ std::map<std::pair<int, int>, int> SegmentAdjacency(const cv::Mat& labels, const
   return adj;
 }
 
+// v[i] of v in sorted order (v is reordered); v must not be empty and i < v.size().
+double NthValue(std::vector<double>& v, size_t i) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(i), v.end());
+  return v[i];
+}
+double Median(std::vector<double> v) { return NthValue(v, v.size() / 2); }
+
+// Beyond the paper, right after Algorithm 1: the parts of tracked objects that their
+// registrations did not reach (new faces, untextured parts, points that failed the inlier test).
+// Needs the static registration: a segment holding more than max_adjacent_static_inliers static
+// inliers is background. Both rules act only within an object's extent in this frame (the median
+// of its landmarks in the camera; radius the 90th percentile of their distances to it plus
+// object_extent_margin_m), since newly seen background has no static landmark either:
+//   - whole segments: a segment of which an object claimed at least min_claimed_fraction of the
+//     points goes to that object whole;
+//   - adjacency: a segment touching a claimed one without a depth jump (min_adjacent_pixels),
+//     and not larger than max_adjacent_size_ratio times the object's claimed pixels, joins it;
+//     repeated until nothing changes.
+// `adjacency` caches SegmentAdjacency for the detection that follows.
+void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
+                        const RegistrationResult& static_reg,
+                        const std::vector<ObjectRegistration>& oregs, const std::vector<Map>& maps,
+                        const DetectionOptions& d,
+                        std::optional<std::map<std::pair<int, int>, int>>* adjacency,
+                        Classification* cls) {
+  std::unordered_set<int> static_inlier;
+  for (const auto& m : static_reg.point_inliers) static_inlier.insert(m.measurement);
+  std::vector<int> seg_map(f.segments.size(), -1), inliers_of_segment(f.segments.size(), 0);
+  bool any_object = false;
+  for (size_t i = 0; i < f.points.size(); ++i) {
+    const int sg = f.points[i].segment;
+    if (sg < 0) continue;
+    if (cls->point_map[i] > 0) {
+      seg_map[static_cast<size_t>(sg)] = cls->point_map[i];
+      any_object = true;
+    }
+    if (static_inlier.count(static_cast<int>(i))) ++inliers_of_segment[static_cast<size_t>(sg)];
+  }
+  if (!any_object) return;
+  std::map<int, int> object_pixels;  // per object map: pixels of its claimed segments
+  for (size_t sg = 0; sg < f.segments.size(); ++sg) {
+    if (seg_map[sg] > 0) object_pixels[seg_map[sg]] += f.segments[sg].pixel_count;
+  }
+  std::map<int, std::pair<Eigen::Vector3d, double>> extent;  // per object map: centre, radius
+  for (size_t k = 1; k < oregs.size(); ++k) {
+    if (!oregs[k].success || maps[k].points().empty()) continue;
+    const Rigid3 camera_from_map = oregs[k].map_from_camera.Inverse();
+    std::vector<Eigen::Vector3d> q;
+    for (const auto& [id, p] : maps[k].points()) q.push_back(camera_from_map * p.p_in_map);
+    Eigen::Vector3d c;
+    for (int a = 0; a < 3; ++a) {
+      std::vector<double> x;
+      for (const Eigen::Vector3d& v : q) x.push_back(v[a]);
+      c[a] = Median(std::move(x));
+    }
+    std::vector<double> r;
+    for (const Eigen::Vector3d& v : q) r.push_back((v - c).norm());
+    const size_t i90 = (r.size() * 9) / 10;
+    extent[static_cast<int>(k)] = {c, NthValue(r, i90) + d.object_extent_margin_m};
+  }
+  // Whether a segment's 3D points lie (median) within map m's extent.
+  auto near_object = [&](const Segment& seg, int m) {
+    auto e = extent.find(m);
+    if (e == extent.end()) return false;
+    std::vector<double> dist;
+    for (int pt : seg.points) {
+      const PointMeasurement& pm = f.points[static_cast<size_t>(pt)];
+      if (pm.has_depth) dist.push_back((pm.p_in_camera - e->second.first).norm());
+    }
+    if (dist.empty()) return true;  // nothing to judge by (an untextured face)
+    return Median(std::move(dist)) <= e->second.second;
+  };
+  auto assign = [&](const Segment& seg, int m) {
+    for (int pt : seg.points) cls->point_map[static_cast<size_t>(pt)] = m;
+    if (seg.plane >= 0) cls->plane_map[static_cast<size_t>(seg.plane)] = m;
+  };
+  for (size_t sg = 0; sg < f.segments.size(); ++sg) {
+    if (seg_map[sg] <= 0 || inliers_of_segment[sg] > d.max_adjacent_static_inliers) continue;
+    const Segment& seg = f.segments[sg];
+    int claimed = 0;
+    for (int pt : seg.points) claimed += cls->point_map[static_cast<size_t>(pt)] == seg_map[sg];
+    if (claimed < d.min_claimed_fraction * static_cast<double>(seg.points.size())) continue;
+    if (!near_object(seg, seg_map[sg])) continue;
+    assign(seg, seg_map[sg]);
+  }
+  if (!*adjacency) *adjacency = SegmentAdjacency(f.segment_labels, depth);
+  bool grew = true;
+  while (grew) {
+    grew = false;
+    for (const auto& [ab, n] : **adjacency) {
+      if (n < d.min_adjacent_pixels) continue;
+      for (int side = 0; side < 2; ++side) {
+        const int from = side ? ab.second : ab.first, to = side ? ab.first : ab.second;
+        const int m = seg_map[static_cast<size_t>(from)];
+        if (m <= 0 || seg_map[static_cast<size_t>(to)] >= 0 ||
+            inliers_of_segment[static_cast<size_t>(to)] > d.max_adjacent_static_inliers ||
+            f.segments[static_cast<size_t>(to)].pixel_count >
+                d.max_adjacent_size_ratio * object_pixels[m] ||
+            !near_object(f.segments[static_cast<size_t>(to)], m)) {
+          continue;  // a large or far neighbour is the support (table, floor), not the object
+        }
+        seg_map[static_cast<size_t>(to)] = m;
+        object_pixels[m] += f.segments[static_cast<size_t>(to)].pixel_count;
+        grew = true;
+        assign(f.segments[static_cast<size_t>(to)], m);
+      }
+    }
+  }
+}
+
 // Rigid b_from_a of point pairs with outliers: fit all, keep pairs within 2 tol, refit.
 Alignment RobustMotion(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
                        double tol) {
@@ -641,13 +751,16 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       }
     }
   }
+  std::optional<std::map<std::pair<int, int>, int>> adjacency;  // computed when first needed
+  if (static_ok && o.detection.grow_to_adjacent && !f.segment_labels.empty()) {
+    ExtendObjectClaims(f, depth, sreg.reg, oregs, maps_, o.detection, &adjacency, &cls);
+  }
   ms["classification"] = t_cls.ElapsedMs();
 
   // --- Moving-object detection on the measurements no object map claimed. ---
   Timer t_det;
   const DetectionOptions& d = o.detection;
   bool detected = false;
-  std::optional<std::map<std::pair<int, int>, int>> adjacency;  // computed when first needed
   if (static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps) {
     std::unordered_map<int, LandmarkId> static_match;  // frame point -> static landmark
     for (const DescriptorMatch& m : sreg.matches) {
@@ -664,102 +777,6 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       std::vector<LandmarkId> matched_landmarks;
       Alignment motion;  // map_from_camera of the segment's own motion
     };
-    // Segments of a tracked object that its registration did not reach (new faces, untextured
-    // parts) touch its claimed segments without a depth jump and hold no static inliers: they
-    // join that object instead of starting a new map (beyond the paper).
-    if (d.grow_to_adjacent && !f.segment_labels.empty()) {
-      std::vector<int> seg_map(f.segments.size(), -1), inliers_of_segment(f.segments.size(), 0);
-      bool any_object = false;
-      for (size_t i = 0; i < f.points.size(); ++i) {
-        const int sg = f.points[i].segment;
-        if (sg < 0) continue;
-        if (cls.point_map[i] > 0) {
-          seg_map[static_cast<size_t>(sg)] = cls.point_map[i];
-          any_object = true;
-        }
-        if (static_inlier.count(static_cast<int>(i))) ++inliers_of_segment[static_cast<size_t>(sg)];
-      }
-      std::map<int, int> object_pixels;  // per object map: pixels of its claimed segments
-      for (size_t sg = 0; sg < f.segments.size(); ++sg) {
-        if (seg_map[sg] > 0) object_pixels[seg_map[sg]] += f.segments[sg].pixel_count;
-      }
-      if (any_object) {
-        // Where each tracked object is in this frame: the median of its landmarks in the camera
-        // and the 90th percentile of their distances to it. A rigid object's unmatched parts lie
-        // near its known ones; newly seen background (no static landmarks yet either) need not.
-        std::map<int, std::pair<Eigen::Vector3d, double>> extent;
-        for (size_t k = 1; k < oregs.size(); ++k) {
-          if (!oregs[k].success || maps_[k].points().empty()) continue;
-          const Rigid3 camera_from_map = oregs[k].map_from_camera.Inverse();
-          std::vector<Eigen::Vector3d> q;
-          for (const auto& [id, p] : maps_[k].points()) q.push_back(camera_from_map * p.p_in_map);
-          Eigen::Vector3d c;
-          for (int a = 0; a < 3; ++a) {
-            std::vector<double> x;
-            for (const Eigen::Vector3d& v : q) x.push_back(v[a]);
-            std::nth_element(x.begin(), x.begin() + static_cast<long>(x.size() / 2), x.end());
-            c[a] = x[x.size() / 2];
-          }
-          std::vector<double> r;
-          for (const Eigen::Vector3d& v : q) r.push_back((v - c).norm());
-          const size_t i90 = (r.size() * 9) / 10;
-          std::nth_element(r.begin(), r.begin() + static_cast<long>(i90), r.end());
-          extent[static_cast<int>(k)] = {c, r[i90] + d.object_extent_margin_m};
-        }
-        // Whether a segment's 3D points lie (median) within map m's extent.
-        auto near_object = [&](const Segment& seg, int m) {
-          auto e = extent.find(m);
-          if (e == extent.end()) return false;
-          std::vector<double> dist;
-          for (int pt : seg.points) {
-            const PointMeasurement& pm = f.points[static_cast<size_t>(pt)];
-            if (pm.has_depth) dist.push_back((pm.p_in_camera - e->second.first).norm());
-          }
-          if (dist.empty()) return true;  // nothing to judge by (an untextured face)
-          std::nth_element(dist.begin(), dist.begin() + static_cast<long>(dist.size() / 2),
-                           dist.end());
-          return dist[dist.size() / 2] <= e->second.second;
-        };
-        // A segment an object claimed part of, and no static landmark explains, is the
-        // object's as a whole (its other points are new to the map or failed the inlier test).
-        for (size_t sg = 0; sg < f.segments.size(); ++sg) {
-          if (seg_map[sg] <= 0 || inliers_of_segment[sg] > d.max_adjacent_static_inliers) continue;
-          const Segment& seg = f.segments[sg];
-          int claimed = 0;
-          for (int pt : seg.points)
-            claimed += cls.point_map[static_cast<size_t>(pt)] == seg_map[sg];
-          if (claimed < d.min_claimed_fraction * static_cast<double>(seg.points.size())) continue;
-          if (!near_object(seg, seg_map[sg])) continue;
-          for (int pt : seg.points) cls.point_map[static_cast<size_t>(pt)] = seg_map[sg];
-          if (seg.plane >= 0) cls.plane_map[static_cast<size_t>(seg.plane)] = seg_map[sg];
-        }
-        if (!adjacency) adjacency = SegmentAdjacency(f.segment_labels, depth);
-        bool grew = true;
-        while (grew) {
-          grew = false;
-          for (const auto& [ab, n] : *adjacency) {
-            if (n < d.min_adjacent_pixels) continue;
-            for (int side = 0; side < 2; ++side) {
-              const int from = side ? ab.second : ab.first, to = side ? ab.first : ab.second;
-              const int m = seg_map[static_cast<size_t>(from)];
-              if (m <= 0 || seg_map[static_cast<size_t>(to)] >= 0 ||
-                  inliers_of_segment[static_cast<size_t>(to)] > d.max_adjacent_static_inliers ||
-                  f.segments[static_cast<size_t>(to)].pixel_count >
-                      d.max_adjacent_size_ratio * object_pixels[m] ||
-                  !near_object(f.segments[static_cast<size_t>(to)], m)) {
-                continue;  // a large or far neighbour is the support (table, floor), not the object
-              }
-              seg_map[static_cast<size_t>(to)] = m;
-              object_pixels[m] += f.segments[static_cast<size_t>(to)].pixel_count;
-              grew = true;
-              const Segment& seg = f.segments[static_cast<size_t>(to)];
-              for (int pt : seg.points) cls.point_map[static_cast<size_t>(pt)] = m;
-              if (seg.plane >= 0) cls.plane_map[static_cast<size_t>(seg.plane)] = m;
-            }
-          }
-        }
-      }
-    }
     std::vector<Candidate> cands;
     for (size_t s = 0; s < f.segments.size(); ++s) {
       const Segment& seg = f.segments[s];
@@ -821,9 +838,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
           ++checked;
           still_there += std::abs(z - q.z()) < std::max(0.01, 3.0 * DepthSigma(q.z()));
         }
-        std::nth_element(shift.begin(), shift.begin() + static_cast<long>(shift.size() / 2),
-                         shift.end());
-        const double median_shift = shift.empty() ? 0.0 : shift[shift.size() / 2];
+        const double median_shift = shift.empty() ? 0.0 : Median(std::move(shift));
         LogDebug("frame ", frame, " segment ", s, ": shift ", median_shift, " m, ", still_there,
                  " of ", checked, " old places still occupied");
         if (median_shift > d.vacated_check_min_shift_m && checked >= 3 &&
@@ -844,8 +859,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         std::vector<double> r;
         for (size_t i = 0; i < c.p_cam.size(); ++i)
           r.push_back((T * c.p_cam[i] - c.p_map[i]).norm());
-        std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
-        return r[r.size() / 2];
+        return Median(std::move(r));
       };
       struct Group {
         std::vector<int> members;  // indices into cands
@@ -981,8 +995,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
             const Rigid3 T = *before * oregs[k].map_from_camera;
             std::vector<double> r;
             for (size_t i = 0; i < a.size(); ++i) r.push_back((T * a[i] - b[i]).norm());
-            std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
-            if (r[r.size() / 2] < best) best = r[r.size() / 2], join = static_cast<MapId>(k);
+            const double residual = Median(std::move(r));
+            if (residual < best) best = residual, join = static_cast<MapId>(k);
           }
           if (join > 0) {
             for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = join;
