@@ -705,11 +705,7 @@ class Evaluator {
         Warn("object map " + std::to_string(m) + " has no trajectory: its pose errors are null");
       std::optional<Rigid3> map_from_object;
       for (const auto& [f, cfm] : run_poses) {
-        std::vector<std::pair<int, Rigid3>> cands;  // instance, gt camera_from_object
-        for (int id : inst) {
-          const auto g = GtCameraFromObject(id, f);
-          if (g) cands.emplace_back(id, *g);
-        }
+        const std::vector<std::pair<int, Rigid3>> cands = Candidates(inst, f);
         if (cands.empty()) continue;
         if (!map_from_object) {
           // The offset is fixed where the map starts, on the instance it was started on.
@@ -727,11 +723,7 @@ class Evaluator {
       if (m >= 0 && map_from_object && h != run_.object_histories.end()) {
         for (const auto& [f, cfm] : PosesByFrame(h->second, seq_, tol_, nullptr)) {
           if (run_poses.count(f)) continue;
-          std::vector<std::pair<int, Rigid3>> cands;
-          for (int id : inst) {
-            const auto g = GtCameraFromObject(id, f);
-            if (g) cands.emplace_back(id, *g);
-          }
+          const std::vector<std::pair<int, Rigid3>> cands = Candidates(inst, f);
           if (!cands.empty()) history[Nearest(cands, cfm * *map_from_object)][f] = cfm;
         }
       }
@@ -747,6 +739,36 @@ class Evaluator {
     res_.side_files["objects.csv"] = pose_csv.str();
     if (!contingency_.empty()) res_.side_files["iou.csv"] = iou_csv.str();
     return out;
+  }
+  // (instance, ground-truth camera_from_object) of the instances in `inst` with a pose in frame f.
+  std::vector<std::pair<int, Rigid3>> Candidates(const std::vector<int>& inst, int f) const {
+    std::vector<std::pair<int, Rigid3>> cands;
+    for (int id : inst) {
+      const auto g = GtCameraFromObject(id, f);
+      if (g) cands.emplace_back(id, *g);
+    }
+    return cands;
+  }
+  // Per frame of `track` (in order): translation (m) and rotation (deg) error of
+  // camera_from_map * map_from_object against instance id's true camera_from_object.
+  void TrackErrors(int id, const std::map<int, Rigid3>& track, const Rigid3& map_from_object,
+                   std::vector<double>* te, std::vector<double>* re) const {
+    for (const auto& [f, cfm] : track) {
+      const Rigid3 g = *GtCameraFromObject(id, f);
+      const Rigid3 p = cfm * map_from_object;
+      te->push_back((p.translation - g.translation).norm());
+      re->push_back(RotationAngle(p.Inverse() * g) * kRadToDeg);
+    }
+  }
+  // (frames from `from` on in which instance id is visible, how many of them `track` has).
+  std::pair<int, int> Coverage(int id, const std::map<int, Rigid3>& track, int from) const {
+    int visible = 0, covered = 0;
+    for (int f = std::max(from, 0); f < n_frames_; ++f) {
+      if (Visible(f, id) <= 0) continue;
+      ++visible;
+      covered += track.count(f) ? 1 : 0;
+    }
+    return {visible, covered};
   }
   // The instance whose ground-truth pose is nearest to pred (cands not empty).
   static int Nearest(const std::vector<std::pair<int, Rigid3>>& cands, const Rigid3& pred) {
@@ -767,22 +789,12 @@ class Evaluator {
     std::map<int, Rigid3> all = history;
     for (const auto& [f, p] : track) all[f] = p;
     std::vector<double> te, re;
-    for (const auto& [f, cfm] : all) {
-      const Rigid3 g = *GtCameraFromObject(id, f);
-      const Rigid3 p = cfm * map_from_object;
-      te.push_back((p.translation - g.translation).norm());
-      re.push_back(RotationAngle(p.Inverse() * g) * kRadToDeg);
-    }
+    TrackErrors(id, all, map_from_object, &te, &re);
     (*o)["frames_with_history"] = all.size();
     (*o)["ate_rmse_with_history_m"] = te.empty() ? Json(nullptr) : Json(Rms(te));
     (*o)["rot_rmse_with_history_deg"] = re.empty() ? Json(nullptr) : Json(Rms(re));
     if (masks_scanned_) {
-      int visible = 0, covered = 0;
-      for (int f = 0; f < n_frames_; ++f) {
-        if (Visible(f, id) <= 0) continue;
-        ++visible;
-        covered += all.count(f) ? 1 : 0;
-      }
+      const auto [visible, covered] = Coverage(id, all, 0);
       if (visible > 0) (*o)["coverage_with_history"] = static_cast<double>(covered) / visible;
     }
   }
@@ -853,15 +865,13 @@ class Evaluator {
     std::vector<double> te, re, tb, rb;
     if (!track.empty()) {
       const Rigid3 best_fit(ProjectToRotation(y_r), y_t / static_cast<double>(track.size()));
+      TrackErrors(id, track, map_from_object, &te, &re);
+      TrackErrors(id, track, best_fit, &tb, &rb);
+      size_t i = 0;
       for (const auto& [f, cfm] : track) {
-        const Rigid3 g = *GtCameraFromObject(id, f);
-        const Rigid3 p = cfm * map_from_object, pb = cfm * best_fit;
-        te.push_back((p.translation - g.translation).norm());
-        re.push_back(RotationAngle(p.Inverse() * g) * kRadToDeg);
-        tb.push_back((pb.translation - g.translation).norm());
-        rb.push_back(RotationAngle(pb.Inverse() * g) * kRadToDeg);
-        *csv << id << "," << m << "," << f << "," << Fmt(te.back(), 9) << "," << Fmt(re.back(), 6)
-             << "," << Fmt(tb.back(), 9) << "," << Fmt(rb.back(), 6) << "\n";
+        *csv << id << "," << m << "," << f << "," << Fmt(te[i], 9) << "," << Fmt(re[i], 6) << ","
+             << Fmt(tb[i], 9) << "," << Fmt(rb[i], 6) << "\n";
+        ++i;
       }
       o["ate_rmse_m"] = Rms(te);
       o["rot_rmse_deg"] = Rms(re);
@@ -874,16 +884,9 @@ class Evaluator {
       // coverage_after_onset leaves out the frames before the object first moved, in which no
       // method that finds objects by their motion can know it yet.
       const int onset = onset_.count(id) ? onset_.at(id) : -1;
-      int visible = 0, covered = 0, visible_moved = 0, covered_moved = 0;
-      for (int f = 0; f < n_frames_; ++f) {
-        if (Visible(f, id) <= 0) continue;
-        ++visible;
-        covered += track.count(f) ? 1 : 0;
-        if (onset >= 0 && f >= onset) {
-          ++visible_moved;
-          covered_moved += track.count(f) ? 1 : 0;
-        }
-      }
+      const auto [visible, covered] = Coverage(id, track, 0);
+      const auto [visible_moved, covered_moved] =
+          onset >= 0 ? Coverage(id, track, onset) : std::pair<int, int>{0, 0};
       o["visible_frames"] = visible;
       if (visible > 0) o["coverage"] = static_cast<double>(covered) / visible;
       if (visible_moved > 0) {

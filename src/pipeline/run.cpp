@@ -93,7 +93,6 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   timings_csv << "frame";
   for (const std::string& s : Pipeline::StageNames()) timings_csv << "," << s;
   timings_csv << ",total\n";
-  std::vector<StampedPose> camera;
   std::map<MapId, std::vector<StampedPose>> objects;
   std::map<int, StampedPose> camera_of_frame;  // frame -> world_from_camera, localised frames
   RunSummary sum;
@@ -123,7 +122,6 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
     sum.lost += out.status == "lost";
     sum.skipped += out.status == "skipped";
     if (out.world_from_camera) {
-      camera.push_back({ts, *out.world_from_camera});
       camera_of_frame[i] = {ts, *out.world_from_camera};
     }
     for (const auto& [m, pose] : out.camera_from_objectmap) objects[m].push_back({ts, pose});
@@ -156,6 +154,8 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   }
 
   WriteFileAtomic(dir / "frames.csv", frames_csv.str());
+  std::vector<StampedPose> camera;  // in frame order
+  for (const auto& [frame, pose] : camera_of_frame) camera.push_back(pose);
   WriteFileAtomic(dir / "camera.txt",
                   FormatTumTrajectory(camera, "world_from_camera (static map 0, online)"));
   for (const auto& [m, traj] : objects) {
