@@ -1,11 +1,13 @@
 // Registration benchmarks (issue 5): descriptor matching 1500 x 7500 (exact and approximate,
 // recall of approximate vs exact as a counter), RANSAC + refinement for 1500 matches at 50%
-// outliers, and one segment-based registration. Run on one core:
+// outliers, one segment-based registration, and the plane-triplet hypotheses of an object map's
+// relocalisation. Run on one core:
 //   taskset -c 0 build/bin/bench_registration
 #include <benchmark/benchmark.h>
 
 #include "bench/tuned_main.h"
 #include "registration/matching.h"
+#include "registration/plane_hypotheses.h"
 #include "registration/ransac.h"
 #include "registration/registration.h"
 #include "registration/synthetic.h"
@@ -156,6 +158,55 @@ void BM_SegmentRegistration(benchmark::State& state) {
   state.counters["frame_points"] = static_cast<double>(frame.points.size());
 }
 BENCHMARK(BM_SegmentRegistration)->Unit(benchmark::kMillisecond);
+
+// PlaneTripletHypotheses with 12 frame planes (a box's three faces among 9 other planes at
+// random orientations within 2 m) against an object map of L plane landmarks (the box's four
+// faces and L - 4 random planes; the shipped scenes' object maps hold 3-13). Arg: L.
+void BM_PlaneTripletHypotheses(benchmark::State& state) {
+  const int L = static_cast<int>(state.range(0));
+  Rng rng(7);
+  auto random_unit = [&] {
+    return Eigen::Vector3d(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1)).normalized();
+  };
+  const Rigid3 map_from_camera = LookAt({0.8, 0.6, 0.7}, {0, 0, 0}, {0, 0, 1});
+  const Rigid3 camera_from_map = map_from_camera.Inverse();
+  std::vector<PlaneLandmark> landmarks;
+  const Eigen::Vector3d face_n[4] = {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}};
+  const double face_h[4] = {0.05, 0.10, 0.075, 0.10};
+  for (int i = 0; i < L; ++i) {
+    PlaneLandmark l;
+    l.id = i;
+    l.normal = i < 4 ? face_n[i] : random_unit();
+    l.d = i < 4 ? -face_h[i] : rng.Uniform(-0.2, 0.2);
+    landmarks.push_back(l);
+  }
+  std::vector<PlaneMeasurement> planes;
+  auto observe = [&](const Eigen::Vector3d& n, double d, const Eigen::Vector3d& point) {
+    PlaneMeasurement m;
+    m.normal = map_from_camera.R().transpose() * n;
+    m.d = d + n.dot(map_from_camera.translation);
+    if (m.d < 0) m.normal = -m.normal, m.d = -m.d;
+    m.centroid = camera_from_map * point;
+    m.pixel_count = 1000 + static_cast<int>(planes.size());
+    planes.push_back(m);
+  };
+  for (int i = 0; i < 3; ++i) observe(face_n[i], -face_h[i], face_n[i] * face_h[i]);
+  for (int i = 0; i < 9; ++i) {
+    const Eigen::Vector3d n = random_unit();
+    const Eigen::Vector3d p(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+    observe(n, -n.dot(p), p);
+  }
+  std::vector<int> all(planes.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  size_t n = 0;
+  for (auto _ : state) {
+    const auto h = PlaneTripletHypotheses(planes, all, landmarks, Eigen::Vector3d::Zero(), {});
+    n = h.size();
+    benchmark::DoNotOptimize(h.data());
+  }
+  state.counters["hypotheses"] = static_cast<double>(n);
+}
+BENCHMARK(BM_PlaneTripletHypotheses)->Arg(4)->Arg(13)->Arg(24)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace jr

@@ -14,6 +14,12 @@
 // The survivors are hypotheses only: the caller verifies each one against point appearance (for
 // example guided matching and RANSAC) and keeps the best. Geometry alone cannot tell a box from
 // the same box turned by 180 degrees.
+// Cost: C(F, 3) frame triples (F <= max_frame_planes) times the agreeing ordered landmark pairs
+// times L landmarks, each a table lookup, plus one 3x3 solve per agreeing triple. L is not capped:
+// the object maps of the shipped scenes hold 3-13 plane landmarks; a map of a large polyhedral
+// structure with many more would want a cap (e.g. its most observed planes). bench_registration
+// (BM_PlaneTripletHypotheses, 12 frame planes, medians of 3): 0.015 ms for 4 landmarks, 0.20 ms
+// for 13, 2.1 ms for 24.
 #include <Eigen/Core>
 #include <array>
 #include <vector>
