@@ -215,6 +215,39 @@ double NthValue(std::vector<double>& v, size_t i) {
 }
 double Median(std::vector<double> v) { return NthValue(v, v.size() / 2); }
 
+}  // namespace
+
+void SplitMixedSegment(const FrameFeatures& f, const Segment& seg, int m,
+                       const std::unordered_set<int>& static_inlier,
+                       const std::vector<Eigen::Vector3d>& object_points, double radius,
+                       int min_claims, Classification* cls) {
+  std::vector<Eigen::Vector3d> inliers;
+  int claims = 0;
+  for (int pt : seg.points) {
+    const PointMeasurement& pm = f.points[static_cast<size_t>(pt)];
+    claims += cls->point_map[static_cast<size_t>(pt)] == m;
+    if (pm.has_depth && static_inlier.count(pt)) inliers.push_back(pm.p_in_camera);
+  }
+  if (claims < min_claims) return;
+  auto nearest = [](const std::vector<Eigen::Vector3d>& v, const Eigen::Vector3d& q) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& p : v) best = std::min(best, (p - q).squaredNorm());
+    return best;
+  };
+  for (int pt : seg.points) {
+    const PointMeasurement& pm = f.points[static_cast<size_t>(pt)];
+    if (!pm.has_depth || cls->point_map[static_cast<size_t>(pt)] != 0 || static_inlier.count(pt)) {
+      continue;
+    }
+    const double to_object = nearest(object_points, pm.p_in_camera);
+    if (to_object <= radius * radius && to_object < nearest(inliers, pm.p_in_camera)) {
+      cls->point_map[static_cast<size_t>(pt)] = m;
+    }
+  }
+}
+
+namespace {
+
 // Beyond the paper, right after Algorithm 1: the parts of tracked objects that their
 // registrations did not reach (new faces, untextured parts, points that failed the inlier test).
 // Needs the static registration: a segment holding more than max_adjacent_static_inliers static
@@ -225,7 +258,9 @@ double Median(std::vector<double> v) { return NthValue(v, v.size() / 2); }
 //     points goes to that object whole;
 //   - adjacency: a segment touching a claimed one without a depth jump (min_adjacent_pixels),
 //     and not larger than max_adjacent_size_ratio times the object's claimed pixels, joins it;
-//     repeated until nothing changes.
+//     repeated until nothing changes;
+//   - mixed segments (min_mixed_claims): a segment holding both claimed points and static
+//     inliers is split point by point (SplitMixedSegment).
 // `adjacency` caches SegmentAdjacency for the detection that follows.
 void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
                         const RegistrationResult& static_reg,
@@ -252,6 +287,7 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     if (seg_map[sg] > 0) object_pixels[seg_map[sg]] += f.segments[sg].pixel_count;
   }
   std::map<int, std::pair<Eigen::Vector3d, double>> extent;  // per object map: centre, radius
+  std::map<int, std::vector<Eigen::Vector3d>> in_camera;     // per object map: its landmarks
   for (size_t k = 1; k < oregs.size(); ++k) {
     if (!oregs[k].success || maps[k].points().empty()) continue;
     const Rigid3 camera_from_map = oregs[k].map_from_camera.Inverse();
@@ -267,6 +303,7 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     for (const Eigen::Vector3d& v : q) r.push_back((v - c).norm());
     const size_t i90 = (r.size() * 9) / 10;
     extent[static_cast<int>(k)] = {c, NthValue(r, i90) + d.object_extent_margin_m};
+    in_camera[static_cast<int>(k)] = std::move(q);
   }
   // Whether a segment's 3D points lie (median) within map m's extent.
   auto near_object = [&](const Segment& seg, int m) {
@@ -292,6 +329,16 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     if (claimed < d.min_claimed_fraction * static_cast<double>(seg.points.size())) continue;
     if (!near_object(seg, seg_map[sg])) continue;
     assign(seg, seg_map[sg]);
+  }
+  if (d.min_mixed_claims > 0) {
+    for (size_t sg = 0; sg < f.segments.size(); ++sg) {
+      const int m = seg_map[sg];
+      if (m <= 0 || inliers_of_segment[sg] <= d.max_adjacent_static_inliers) continue;
+      auto e = in_camera.find(m);
+      if (e == in_camera.end()) continue;
+      SplitMixedSegment(f, f.segments[sg], m, static_inlier, e->second, d.mixed_landmark_radius_m,
+                        d.min_mixed_claims, cls);
+    }
   }
   if (!*adjacency) *adjacency = SegmentAdjacency(f.segment_labels, depth);
   bool grew = true;

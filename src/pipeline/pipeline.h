@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "frontend/vlad.h"
@@ -104,5 +105,17 @@ struct Classification {
 // static_ok: the static registration succeeded (else unclaimed measurements get -1).
 Classification ClassifyMeasurements(const FrameFeatures& frame, bool static_ok,
                                     const std::vector<ObjectClaims>& objects);
+
+// Beyond the paper, after Algorithm 1: `segment` holds both static inliers (`static_inlier`,
+// frame point indices) and points object map `map` claimed (an object touching static surface
+// without a depth jump, e.g. a can passing behind a static can). Each of its 3D points still
+// classified static (0) and not a static inlier goes to `map` when one of the object's
+// landmarks (`object_points`, in the camera frame) lies within `radius` of it and nearer than
+// every static inlier of the segment. Does nothing when fewer than `min_claims` of the
+// segment's points are claimed by `map`.
+void SplitMixedSegment(const FrameFeatures& frame, const Segment& segment, int map,
+                       const std::unordered_set<int>& static_inlier,
+                       const std::vector<Eigen::Vector3d>& object_points, double radius,
+                       int min_claims, Classification* cls);
 
 }  // namespace jr

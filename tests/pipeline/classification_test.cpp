@@ -77,5 +77,53 @@ TEST(Classification, FailedRegistrationsClaimNothingAndLostStaticLeavesUnassigne
   EXPECT_EQ(lost.plane_map, (std::vector<int>{-1}));
 }
 
+// One depth segment over an object (x < 0) and the static surface it touches (x > 0): points 0-2
+// claimed by object map 1, 3-4 static inliers, 5 unclaimed next to an object landmark, 6
+// unclaimed next to the static inliers (and 1.3 cm from an object landmark), 7 unclaimed and far
+// from every object landmark, 8 a 2D point.
+FrameFeatures MixedFrame() {
+  FrameFeatures f;
+  const double x[] = {-0.05, -0.04, -0.03, 0.03, 0.04, -0.02, 0.025, -0.30, 0.0};
+  f.points.resize(9);
+  f.segments.resize(1);
+  for (int i = 0; i < 9; ++i) {
+    PointMeasurement& p = f.points[static_cast<size_t>(i)];
+    p.has_depth = i < 8;
+    p.p_in_camera = Eigen::Vector3d(x[i], 0.0, 1.0);
+    p.segment = 0;
+    f.segments[0].points.push_back(i);
+  }
+  return f;
+}
+
+TEST(Classification, MixedSegmentSplitsByNearestObjectLandmarkAndStaticInlier) {
+  const FrameFeatures f = MixedFrame();
+  const std::unordered_set<int> static_inlier = {3, 4};
+  const std::vector<Eigen::Vector3d> landmarks = {{-0.021, 0.0, 1.0}, {0.012, 0.0, 1.0}};
+  Classification c;
+  c.point_map = {1, 1, 1, 0, 0, 0, 0, 0, 0};
+  SplitMixedSegment(f, f.segments[0], 1, static_inlier, landmarks, 0.02, 3, &c);
+  // 5 joins (landmark 1 mm away); 6 stays static (its nearest static inlier, 5 mm, is nearer
+  // than the landmark, 13 mm); 7 is beyond the radius; inliers and the 2D point are untouched.
+  EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 1, 0, 0, 1, 0, 0, 0}));
+  // Without the static inliers, 6 has only the landmark to go by and joins, and so does 3
+  // (18 mm); 4 (28 mm) is beyond the radius.
+  Classification d;
+  d.point_map = {1, 1, 1, 0, 0, 0, 0, 0, 0};
+  SplitMixedSegment(f, f.segments[0], 1, {}, landmarks, 0.02, 3, &d);
+  EXPECT_EQ(d.point_map, (std::vector<int>{1, 1, 1, 1, 0, 1, 1, 0, 0}));
+}
+
+TEST(Classification, MixedSegmentNeedsEnoughClaimsOfThatMap) {
+  const FrameFeatures f = MixedFrame();
+  const std::vector<Eigen::Vector3d> landmarks = {{-0.021, 0.0, 1.0}};
+  Classification c;
+  c.point_map = {1, 1, 2, 0, 0, 0, 0, 0, 0};  // only two points of map 1
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, landmarks, 0.02, 3, &c);
+  EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 2, 0, 0, 0, 0, 0, 0}));
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, landmarks, 0.02, 2, &c);
+  EXPECT_EQ(c.point_map[5], 1);
+}
+
 }  // namespace
 }  // namespace jr
