@@ -208,6 +208,42 @@ std::map<std::pair<int, int>, int> SegmentAdjacency(const cv::Mat& labels, const
   return adj;
 }
 
+// Fixed-point growth over segment adjacency (SegmentAdjacency): a segment without an owner
+// (`owner` < 0) touching a segment of owner g over at least d.min_adjacent_pixels pixel pairs
+// joins g when it holds at most d.max_adjacent_static_inliers static inliers, is not larger than
+// d.max_adjacent_size_ratio times g's pixels so far, and accept(segment, g) holds (a large or far
+// neighbour is the support: table, floor); g's pixels grow by it and joined(segment, g) is
+// called. Repeated until nothing changes.
+template <class Accept, class Joined>
+void GrowOverAdjacency(const std::map<std::pair<int, int>, int>& adjacency,
+                       const std::vector<Segment>& segments,
+                       const std::vector<int>& static_inliers_of_segment, const DetectionOptions& d,
+                       std::vector<int>* owner, std::map<int, double>* pixels, Accept accept,
+                       Joined joined) {
+  bool grew = true;
+  while (grew) {
+    grew = false;
+    for (const auto& [ab, n] : adjacency) {
+      if (n < d.min_adjacent_pixels) continue;
+      for (int side = 0; side < 2; ++side) {
+        const size_t from = static_cast<size_t>(side ? ab.second : ab.first);
+        const size_t to = static_cast<size_t>(side ? ab.first : ab.second);
+        const int g = (*owner)[from];
+        if (g < 0 || (*owner)[to] >= 0 ||
+            static_inliers_of_segment[to] > d.max_adjacent_static_inliers ||
+            segments[to].pixel_count > d.max_adjacent_size_ratio * (*pixels)[g] ||
+            !accept(static_cast<int>(to), g)) {
+          continue;
+        }
+        (*owner)[to] = g;
+        (*pixels)[g] += segments[to].pixel_count;
+        grew = true;
+        joined(static_cast<int>(to), g);
+      }
+    }
+  }
+}
+
 // v[i] of v in sorted order (v is reordered); v must not be empty and i < v.size().
 double NthValue(std::vector<double>& v, size_t i) {
   std::nth_element(v.begin(), v.begin() + static_cast<long>(i), v.end());
@@ -282,7 +318,7 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     if (static_inlier.count(static_cast<int>(i))) ++inliers_of_segment[static_cast<size_t>(sg)];
   }
   if (!any_object) return;
-  std::map<int, int> object_pixels;  // per object map: pixels of its claimed segments
+  std::map<int, double> object_pixels;  // per object map: pixels of its claimed segments
   for (size_t sg = 0; sg < f.segments.size(); ++sg) {
     if (seg_map[sg] > 0) object_pixels[seg_map[sg]] += f.segments[sg].pixel_count;
   }
@@ -341,28 +377,10 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     }
   }
   if (!*adjacency) *adjacency = SegmentAdjacency(f.segment_labels, depth);
-  bool grew = true;
-  while (grew) {
-    grew = false;
-    for (const auto& [ab, n] : **adjacency) {
-      if (n < d.min_adjacent_pixels) continue;
-      for (int side = 0; side < 2; ++side) {
-        const int from = side ? ab.second : ab.first, to = side ? ab.first : ab.second;
-        const int m = seg_map[static_cast<size_t>(from)];
-        if (m <= 0 || seg_map[static_cast<size_t>(to)] >= 0 ||
-            inliers_of_segment[static_cast<size_t>(to)] > d.max_adjacent_static_inliers ||
-            f.segments[static_cast<size_t>(to)].pixel_count >
-                d.max_adjacent_size_ratio * object_pixels[m] ||
-            !near_object(f.segments[static_cast<size_t>(to)], m)) {
-          continue;  // a large or far neighbour is the support (table, floor), not the object
-        }
-        seg_map[static_cast<size_t>(to)] = m;
-        object_pixels[m] += f.segments[static_cast<size_t>(to)].pixel_count;
-        grew = true;
-        assign(f.segments[static_cast<size_t>(to)], m);
-      }
-    }
-  }
+  GrowOverAdjacency(
+      **adjacency, f.segments, inliers_of_segment, d, &seg_map, &object_pixels,
+      [&](int sg, int m) { return near_object(f.segments[static_cast<size_t>(sg)], m); },
+      [&](int sg, int m) { assign(f.segments[static_cast<size_t>(sg)], m); });
 }
 
 // Rigid b_from_a of point pairs with outliers: fit all, keep pairs within 2 tol, refit.
@@ -914,6 +932,16 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         bool has_motion = false;
       };
       std::vector<Group> groups;
+      // The matched points of a group's members: in the camera, and their static landmarks.
+      auto group_pairs = [&](const Group& g) {
+        std::pair<std::vector<Eigen::Vector3d>, std::vector<Eigen::Vector3d>> ab;
+        for (int m : g.members) {
+          const Candidate& c = cands[static_cast<size_t>(m)];
+          ab.first.insert(ab.first.end(), c.p_cam.begin(), c.p_cam.end());
+          ab.second.insert(ab.second.end(), c.p_map.begin(), c.p_map.end());
+        }
+        return ab;
+      };
       for (size_t i = 0; i < cands.size(); ++i) {
         int joined = -1;
         for (size_t g = 0; g < groups.size() && joined < 0; ++g) {
@@ -936,11 +964,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         }
         Group& g = groups[static_cast<size_t>(joined)];
         g.members.push_back(static_cast<int>(i));
-        std::vector<Eigen::Vector3d> a, b;
-        for (int m : g.members) {
-          a.insert(a.end(), cands[m].p_cam.begin(), cands[m].p_cam.end());
-          b.insert(b.end(), cands[m].p_map.begin(), cands[m].p_map.end());
-        }
+        const auto [a, b] = group_pairs(g);
         const Alignment al = AlignUmeyama(a, b, false);
         if (al.success) g.motion = al.b_from_a, g.has_motion = true;
       }
@@ -954,11 +978,10 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
               static_cast<int>(g);
         }
       }
-      std::vector<double> group_pixels(groups.size(), 0.0);
+      std::map<int, double> group_pixels;
       for (size_t sg = 0; sg < f.segments.size(); ++sg) {
-        if (group_of_segment[sg] >= 0) {
-          group_pixels[static_cast<size_t>(group_of_segment[sg])] += f.segments[sg].pixel_count;
-        }
+        if (group_of_segment[sg] >= 0)
+          group_pixels[group_of_segment[sg]] += f.segments[sg].pixel_count;
       }
       if (d.grow_to_adjacent && !f.segment_labels.empty()) {
         std::vector<int> inliers_of_segment(f.segments.size(), 0);
@@ -973,30 +996,10 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
           }
         }
         if (!adjacency) adjacency = SegmentAdjacency(f.segment_labels, depth);
-        bool grew = true;
-        while (grew) {
-          grew = false;
-          for (const auto& [ab, n] : *adjacency) {
-            if (n < d.min_adjacent_pixels) continue;
-            for (int side = 0; side < 2; ++side) {
-              const int from = side ? ab.second : ab.first, to = side ? ab.first : ab.second;
-              const int g = group_of_segment[static_cast<size_t>(from)];
-              if (g < 0 || group_of_segment[static_cast<size_t>(to)] >= 0) continue;
-              if (f.segments[static_cast<size_t>(to)].pixel_count >
-                  d.max_adjacent_size_ratio * group_pixels[static_cast<size_t>(g)]) {
-                continue;
-              }
-              if (claimed_segment[static_cast<size_t>(to)] ||
-                  inliers_of_segment[static_cast<size_t>(to)] > d.max_adjacent_static_inliers) {
-                continue;
-              }
-              group_of_segment[static_cast<size_t>(to)] = g;
-              group_pixels[static_cast<size_t>(g)] +=
-                  f.segments[static_cast<size_t>(to)].pixel_count;
-              grew = true;
-            }
-          }
-        }
+        GrowOverAdjacency(
+            *adjacency, f.segments, inliers_of_segment, d, &group_of_segment, &group_pixels,
+            [&](int sg, int) { return !claimed_segment[static_cast<size_t>(sg)]; },
+            [](int, int) {});
       }
       std::vector<LandmarkId> moved_out;
       bool joined_any = false;
@@ -1029,11 +1032,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         // the object stood in before it moved, static_from_camera = static_from_map_before *
         // map_from_camera (this frame). Join the best such map.
         if (d.join_tracked_by_motion) {
-          std::vector<Eigen::Vector3d> a, b;
-          for (int m : g.members) {
-            a.insert(a.end(), cands[m].p_cam.begin(), cands[m].p_cam.end());
-            b.insert(b.end(), cands[m].p_map.begin(), cands[m].p_map.end());
-          }
+          const auto [a, b] = group_pairs(g);
           MapId join = -1;
           double best = d.motion_consistency_m;
           for (size_t k = 1; k < oregs.size(); ++k) {
