@@ -255,29 +255,42 @@ double Median(std::vector<double> v) { return NthValue(v, v.size() / 2); }
 
 void SplitMixedSegment(const FrameFeatures& f, const Segment& seg, int m,
                        const std::unordered_set<int>& static_inlier,
+                       const std::unordered_set<int>& object_inlier,
                        const std::vector<Eigen::Vector3d>& object_points, double radius,
                        int min_claims, Classification* cls) {
-  std::vector<Eigen::Vector3d> inliers;
-  int claims = 0;
-  for (int pt : seg.points) {
-    const PointMeasurement& pm = f.points[static_cast<size_t>(pt)];
-    claims += cls->point_map[static_cast<size_t>(pt)] == m;
-    if (pm.has_depth && static_inlier.count(pt)) inliers.push_back(pm.p_in_camera);
-  }
-  if (claims < min_claims) return;
   auto nearest = [](const std::vector<Eigen::Vector3d>& v, const Eigen::Vector3d& q) {
     double best = std::numeric_limits<double>::infinity();
     for (const Eigen::Vector3d& p : v) best = std::min(best, (p - q).squaredNorm());
     return best;
   };
+  const double r2 = radius * radius;
+  std::vector<Eigen::Vector3d> clear_static;  // static inliers no object landmark is near
+  std::unordered_set<int> clear_static_ids;
+  int claims = 0;
   for (int pt : seg.points) {
     const PointMeasurement& pm = f.points[static_cast<size_t>(pt)];
-    if (!pm.has_depth || cls->point_map[static_cast<size_t>(pt)] != 0 || static_inlier.count(pt)) {
-      continue;
+    claims += cls->point_map[static_cast<size_t>(pt)] == m && object_inlier.count(pt);
+    if (pm.has_depth && static_inlier.count(pt) && nearest(object_points, pm.p_in_camera) > r2) {
+      clear_static.push_back(pm.p_in_camera);
+      clear_static_ids.insert(pt);
     }
+  }
+  if (claims < min_claims) return;
+  for (int pt : seg.points) {
+    const PointMeasurement& pm = f.points[static_cast<size_t>(pt)];
+    int& label = cls->point_map[static_cast<size_t>(pt)];
+    if ((label != 0 && label != m) || (label == m && object_inlier.count(pt))) continue;
+    if (static_inlier.count(pt)) {
+      if (clear_static_ids.count(pt)) label = 0;  // the matched segment gave it to m
+      continue;  // near an object landmark too: the object may stand still, keep the label
+    }
+    if (!pm.has_depth) continue;
     const double to_object = nearest(object_points, pm.p_in_camera);
-    if (to_object <= radius * radius && to_object < nearest(inliers, pm.p_in_camera)) {
-      cls->point_map[static_cast<size_t>(pt)] = m;
+    const double to_static = nearest(clear_static, pm.p_in_camera);
+    if (label == m) {
+      label = to_static < to_object ? 0 : m;  // from a matched segment
+    } else {
+      label = to_object <= r2 && to_object < to_static ? m : 0;
     }
   }
 }
@@ -372,8 +385,11 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
       if (m <= 0 || inliers_of_segment[sg] <= d.max_adjacent_static_inliers) continue;
       auto e = in_camera.find(m);
       if (e == in_camera.end()) continue;
-      SplitMixedSegment(f, f.segments[sg], m, static_inlier, e->second, d.mixed_landmark_radius_m,
-                        d.min_mixed_claims, cls);
+      std::unordered_set<int> object_inlier;
+      for (const MeasurementLandmark& ml : oregs[static_cast<size_t>(m)].point_inliers)
+        object_inlier.insert(ml.measurement);
+      SplitMixedSegment(f, f.segments[sg], m, static_inlier, object_inlier, e->second,
+                        d.mixed_landmark_radius_m, d.min_mixed_claims, cls);
     }
   }
   if (!*adjacency) *adjacency = SegmentAdjacency(f.segment_labels, depth);

@@ -107,14 +107,23 @@ Classification ClassifyMeasurements(const FrameFeatures& frame, bool static_ok,
                                     const std::vector<ObjectClaims>& objects);
 
 // Beyond the paper, after Algorithm 1: `segment` holds both static inliers (`static_inlier`,
-// frame point indices) and points object map `map` claimed (an object touching static surface
-// without a depth jump, e.g. a can passing behind a static can). Each of its 3D points still
-// classified static (0) and not a static inlier goes to `map` when one of the object's
-// landmarks (`object_points`, in the camera frame) lies within `radius` of it and nearer than
-// every static inlier of the segment. Does nothing when fewer than `min_claims` of the
-// segment's points are claimed by `map`.
+// frame point indices) and inliers of object map `map` (`object_inlier`): an object touching
+// static surface without a depth jump, e.g. a can passing behind a static can. Nothing happens
+// when fewer than `min_claims` of the segment's points are inliers of `map` claimed by it.
+// Otherwise the segment's points labelled static (0) or `map` (through a matched segment), other
+// than `map`'s inliers, are decided one by one against the object's landmarks (`object_points`,
+// in the camera frame) and the "clear" static inliers (those with no object landmark within
+// `radius`):
+//   - a clear static inlier is static; any other static inlier keeps its label (a standing
+//     object can be an inlier of both);
+//   - a 3D point labelled `map` stays unless a clear static inlier is nearer than every object
+//     landmark;
+//   - a 3D point labelled static goes to `map` when an object landmark lies within `radius` and
+//     nearer than every clear static inlier;
+//   - 2D points and other maps' points are left alone.
 void SplitMixedSegment(const FrameFeatures& frame, const Segment& segment, int map,
                        const std::unordered_set<int>& static_inlier,
+                       const std::unordered_set<int>& object_inlier,
                        const std::vector<Eigen::Vector3d>& object_points, double radius,
                        int min_claims, Classification* cls);
 

@@ -78,12 +78,12 @@ TEST(Classification, FailedRegistrationsClaimNothingAndLostStaticLeavesUnassigne
 }
 
 // One depth segment over an object (x < 0) and the static surface it touches (x > 0): points 0-2
-// claimed by object map 1, 3-4 static inliers, 5 unclaimed next to an object landmark, 6
-// unclaimed next to the static inliers (and 1.3 cm from an object landmark), 7 unclaimed and far
-// from every object landmark, 8 a 2D point.
+// inliers of object map 1, 3-4 static inliers, 5 next to an object landmark, 6 next to the static
+// inliers (8 mm) and 1.7 cm from an object landmark, 7 far from everything, 8 a 2D point. The
+// object landmarks lie at x = -0.021 and x = 0.005 (the contact).
 FrameFeatures MixedFrame() {
   FrameFeatures f;
-  const double x[] = {-0.05, -0.04, -0.03, 0.03, 0.04, -0.02, 0.025, -0.30, 0.0};
+  const double x[] = {-0.05, -0.04, -0.03, 0.03, 0.04, -0.02, 0.022, -0.30, 0.0};
   f.points.resize(9);
   f.segments.resize(1);
   for (int i = 0; i < 9; ++i) {
@@ -96,33 +96,55 @@ FrameFeatures MixedFrame() {
   return f;
 }
 
+const std::vector<Eigen::Vector3d> kMixedLandmarks = {{-0.021, 0.0, 1.0}, {0.005, 0.0, 1.0}};
+
 TEST(Classification, MixedSegmentSplitsByNearestObjectLandmarkAndStaticInlier) {
   const FrameFeatures f = MixedFrame();
-  const std::unordered_set<int> static_inlier = {3, 4};
-  const std::vector<Eigen::Vector3d> landmarks = {{-0.021, 0.0, 1.0}, {0.012, 0.0, 1.0}};
   Classification c;
   c.point_map = {1, 1, 1, 0, 0, 0, 0, 0, 0};
-  SplitMixedSegment(f, f.segments[0], 1, static_inlier, landmarks, 0.02, 3, &c);
-  // 5 joins (landmark 1 mm away); 6 stays static (its nearest static inlier, 5 mm, is nearer
-  // than the landmark, 13 mm); 7 is beyond the radius; inliers and the 2D point are untouched.
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedLandmarks, 0.02, 3, &c);
+  // 5 joins (landmark 1 mm away); 6 stays static (static inlier 3, 8 mm, is nearer than the
+  // landmark, 17 mm); 7 is beyond the radius; inliers and the 2D point are untouched.
   EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 1, 0, 0, 1, 0, 0, 0}));
-  // Without the static inliers, 6 has only the landmark to go by and joins, and so does 3
-  // (18 mm); 4 (28 mm) is beyond the radius.
+  // Without the static inliers, 6 has only the landmark to go by and joins; 3 (25 mm) and 4
+  // (35 mm) are beyond the radius.
   Classification d;
   d.point_map = {1, 1, 1, 0, 0, 0, 0, 0, 0};
-  SplitMixedSegment(f, f.segments[0], 1, {}, landmarks, 0.02, 3, &d);
-  EXPECT_EQ(d.point_map, (std::vector<int>{1, 1, 1, 1, 0, 1, 1, 0, 0}));
+  SplitMixedSegment(f, f.segments[0], 1, {}, {0, 1, 2}, kMixedLandmarks, 0.02, 3, &d);
+  EXPECT_EQ(d.point_map, (std::vector<int>{1, 1, 1, 0, 0, 1, 1, 0, 0}));
 }
 
-TEST(Classification, MixedSegmentNeedsEnoughClaimsOfThatMap) {
+TEST(Classification, MixedMatchedSegmentGivesTheStaticPartBack) {
   const FrameFeatures f = MixedFrame();
-  const std::vector<Eigen::Vector3d> landmarks = {{-0.021, 0.0, 1.0}};
+  // Segment-based registration matched the segment: Algorithm 1 gave all of it to map 1.
   Classification c;
-  c.point_map = {1, 1, 2, 0, 0, 0, 0, 0, 0};  // only two points of map 1
-  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, landmarks, 0.02, 3, &c);
+  c.point_map = std::vector<int>(9, 1);
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedLandmarks, 0.02, 3, &c);
+  // The static inliers (no object landmark within 2 cm) and 6, nearer to them than to the
+  // object, go back to static; 7 is nearer to the object than to the static inliers and keeps
+  // the matched segment's label, and so does the 2D point (nothing to judge it by).
+  EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 1, 0, 0, 1, 0, 1, 1}));
+  // An object landmark next to the static inliers (a standing object is an inlier of both):
+  // they keep the matched segment's label, and with no clear static inlier left so does 6.
+  Classification d;
+  d.point_map = std::vector<int>(9, 1);
+  std::vector<Eigen::Vector3d> standing = kMixedLandmarks;
+  standing.emplace_back(0.035, 0.0, 1.0);
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, standing, 0.02, 3, &d);
+  EXPECT_EQ(d.point_map, std::vector<int>(9, 1));
+}
+
+TEST(Classification, MixedSegmentNeedsEnoughInliersOfThatMap) {
+  const FrameFeatures f = MixedFrame();
+  Classification c;
+  c.point_map = {1, 1, 2, 0, 0, 0, 0, 0, 0};  // point 2 belongs to map 2
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedLandmarks, 0.02, 3, &c);
   EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 2, 0, 0, 0, 0, 0, 0}));
-  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, landmarks, 0.02, 2, &c);
-  EXPECT_EQ(c.point_map[5], 1);
+  // Points claimed by map 1 but not its inliers (a matched segment) do not count either.
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0}, kMixedLandmarks, 0.02, 2, &c);
+  EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 2, 0, 0, 0, 0, 0, 0}));
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedLandmarks, 0.02, 2, &c);
+  EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 2, 0, 0, 1, 0, 0, 0}));
 }
 
 }  // namespace
