@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "core/error.h"
 #include "io/json.h"
@@ -204,6 +205,51 @@ TEST(EndToEndScene1, PlaneHypothesesKeepTheBoxThroughItsFiftyDegreeTurn) {
   for (const std::string& e : with.events)
     event |= e.find("(plane hypotheses)") != std::string::npos;
   EXPECT_TRUE(event);
+}
+
+// Column `column` (0-based) of RUN/FILE's rows whose first column is `frame` and, with
+// map >= 0, whose second is `map` (metrics.classification.csv, map_stats.csv).
+double CsvValue(const fs::path& file, int frame, int map, int column) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (cells.size() > static_cast<size_t>(column) && std::stoi(cells[0]) == frame &&
+        (map < 0 || std::stoi(cells[1]) == map)) {
+      return std::stod(cells[static_cast<size_t>(column)]);
+    }
+  }
+  ADD_FAILURE() << file << " has no row for frame " << frame << " map " << map;
+  return 0.0;
+}
+
+// two_objects_simultaneous: from frame 52 on the can passes behind a static can of the same
+// radius; the depth at the occluding contour is continuous, so one depth segment spans both cans
+// and holds static inliers, which block the whole-segment rule. Deciding such mixed segments
+// point by point (detection.min_mixed_claims) lets the can's map (map 2) take in the can's new
+// points while it turns: more of its points are classified right in frames 52-58 and its map
+// has more landmarks at frame 58 (measured on run seeds 0-5: object F1 0.976-0.987 against
+// 0.939-0.961, 113-127 landmarks against 103-114). Whether the map then survives frames 59-61
+// depends on the run seed (docs/pipeline.md), so that is not asserted here.
+TEST(EndToEndTwoObjects, MixedSegmentsGiveTheCanItsNewPointsBehindTheStaticCan) {
+  test::TempDir tmp;
+  Render("two_objects_simultaneous", 60, tmp / "seq");
+  RunOn(tmp / "seq", tmp / "mixed", {"ba.mode=sync"});
+  RunOn(tmp / "seq", tmp / "whole", {"ba.mode=sync", "detection.min_mixed_claims=0"});
+  Eval(tmp / "mixed", tmp / "seq");
+  Eval(tmp / "whole", tmp / "seq");
+  double f1_mixed = 0, f1_whole = 0;
+  for (int frame = 52; frame <= 58; ++frame) {
+    f1_mixed += CsvValue(tmp / "mixed" / "metrics.classification.csv", frame, -1, 3) / 7;
+    f1_whole += CsvValue(tmp / "whole" / "metrics.classification.csv", frame, -1, 3) / 7;
+  }
+  EXPECT_GT(f1_mixed, f1_whole + 0.01);
+  EXPECT_GT(f1_mixed, 0.97);
+  EXPECT_GT(CsvValue(tmp / "mixed" / "map_stats.csv", 58, 2, 3),
+            CsvValue(tmp / "whole" / "map_stats.csv", 58, 2, 3));
 }
 
 // object_dominant_view: a big box fills much of the view and starts to move at frame 15; at
