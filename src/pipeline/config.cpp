@@ -253,7 +253,7 @@ void Describe(DetectionOptions& o, V& v) {
   v("max_adjacent_static_inliers", o.max_adjacent_static_inliers);
   v("min_claimed_fraction", o.min_claimed_fraction);
   v("min_mixed_claims", o.min_mixed_claims);
-  v("mixed_landmark_radius_m", o.mixed_landmark_radius_m);
+  v("mixed_inlier_radius_m", o.mixed_inlier_radius_m);
   v("object_extent_margin_m", o.object_extent_margin_m);
   v("max_adjacent_size_ratio", o.max_adjacent_size_ratio);
   v("vacated_check_min_shift_m", o.vacated_check_min_shift_m);

@@ -29,7 +29,7 @@ void DetectionOptions::Check() const {
   JR_CHECK(max_adjacent_static_inliers >= 0, "detection.max_adjacent_static_inliers must be >= 0");
   JR_CHECK(min_claimed_fraction >= 0, "detection.min_claimed_fraction must be >= 0");
   JR_CHECK(min_mixed_claims >= 0, "detection.min_mixed_claims must be >= 0");
-  JR_CHECK(mixed_landmark_radius_m > 0, "detection.mixed_landmark_radius_m must be > 0");
+  JR_CHECK(mixed_inlier_radius_m > 0, "detection.mixed_inlier_radius_m must be > 0");
   JR_CHECK(object_extent_margin_m >= 0, "detection.object_extent_margin_m must be >= 0");
   JR_CHECK(min_group_points >= 3, "detection.min_group_points must be >= 3");
   JR_CHECK(segment_removal_fraction > 0 && segment_removal_fraction <= 1,

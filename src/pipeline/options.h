@@ -104,13 +104,12 @@ struct DetectionOptions {
   // A segment an object map claimed at least this fraction of (inliers, matched segment) and
   // that holds at most max_adjacent_static_inliers static inliers goes to that map as a whole.
   double min_claimed_fraction = 0.25;  // >= 0; above 1 turns it off
-  // A segment holding both static inliers and at least min_mixed_claims points a tracked object
-  // claimed (an object touching static surface without a depth jump) is split: each of its
-  // unclaimed 3D points goes to the object when one of the object's landmarks lies within
-  // mixed_landmark_radius_m of it and nearer than every static inlier of the segment. 0 turns
-  // it off.
-  int min_mixed_claims = 3;               // >= 0
-  double mixed_landmark_radius_m = 0.02;  // m, > 0
+  // A segment holding both static inliers and at least min_mixed_claims inliers of a tracked
+  // object (an object touching static surface without a depth jump) is decided point by point
+  // against the object's inliers of this frame and the static inliers with no object landmark
+  // within mixed_inlier_radius_m (SplitMixedSegment in pipeline.h). 0 turns it off.
+  int min_mixed_claims = 3;             // >= 0
+  double mixed_inlier_radius_m = 0.02;  // m, > 0
   // Both (whole segments, neighbours of a tracked object) need the segment's 3D points to lie
   // within the object's extent in this frame (90th percentile landmark distance) plus this.
   double object_extent_margin_m = 0.25;  // m, >= 0

@@ -256,7 +256,8 @@ double Median(std::vector<double> v) { return NthValue(v, v.size() / 2); }
 void SplitMixedSegment(const FrameFeatures& f, const Segment& seg, int m,
                        const std::unordered_set<int>& static_inlier,
                        const std::unordered_set<int>& object_inlier,
-                       const std::vector<Eigen::Vector3d>& object_points, double radius,
+                       const std::vector<Eigen::Vector3d>& object_points,
+                       const std::vector<Eigen::Vector3d>& inlier_points, double radius,
                        int min_claims, Classification* cls) {
   auto nearest = [](const std::vector<Eigen::Vector3d>& v, const Eigen::Vector3d& q) {
     double best = std::numeric_limits<double>::infinity();
@@ -264,7 +265,7 @@ void SplitMixedSegment(const FrameFeatures& f, const Segment& seg, int m,
     return best;
   };
   const double r2 = radius * radius;
-  std::vector<Eigen::Vector3d> clear_static;  // static inliers no object landmark is near
+  std::vector<Eigen::Vector3d> clear_static;  // static inliers no object point is near
   std::unordered_set<int> clear_static_ids;
   int claims = 0;
   for (int pt : seg.points) {
@@ -282,15 +283,15 @@ void SplitMixedSegment(const FrameFeatures& f, const Segment& seg, int m,
     if ((label != 0 && label != m) || (label == m && object_inlier.count(pt))) continue;
     if (static_inlier.count(pt)) {
       if (clear_static_ids.count(pt)) label = 0;  // the matched segment gave it to m
-      continue;  // near an object landmark too: the object may stand still, keep the label
+      continue;  // near an object point too: the object may stand still, keep the label
     }
     if (!pm.has_depth) continue;
-    const double to_object = nearest(object_points, pm.p_in_camera);
     const double to_static = nearest(clear_static, pm.p_in_camera);
+    const double to_inlier = nearest(inlier_points, pm.p_in_camera);
     if (label == m) {
-      label = to_static < to_object ? 0 : m;  // from a matched segment
+      label = to_static < to_inlier ? 0 : m;  // from a matched segment
     } else {
-      label = to_object <= r2 && to_object < to_static ? m : 0;
+      label = to_inlier <= r2 && to_inlier < to_static ? m : 0;
     }
   }
 }
@@ -308,8 +309,9 @@ namespace {
 //   - adjacency: a segment touching a claimed one without a depth jump (min_adjacent_pixels),
 //     and not larger than max_adjacent_size_ratio times the object's claimed pixels, joins it;
 //     repeated until nothing changes;
-//   - mixed segments (min_mixed_claims): a segment holding both claimed points and static
-//     inliers is split point by point (SplitMixedSegment).
+//   - mixed segments (min_mixed_claims): a segment holding both an object's inliers and static
+//     inliers is decided point by point against this frame's object inliers
+//     (SplitMixedSegment).
 // `adjacency` caches SegmentAdjacency for the detection that follows.
 void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
                         const RegistrationResult& static_reg,
@@ -383,13 +385,16 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     for (size_t sg = 0; sg < f.segments.size(); ++sg) {
       const int m = seg_map[sg];
       if (m <= 0 || inliers_of_segment[sg] <= d.max_adjacent_static_inliers) continue;
-      auto e = in_camera.find(m);
-      if (e == in_camera.end()) continue;
+      if (!extent.count(m)) continue;  // not localised in this frame
       std::unordered_set<int> object_inlier;
-      for (const MeasurementLandmark& ml : oregs[static_cast<size_t>(m)].point_inliers)
+      std::vector<Eigen::Vector3d> inlier_points;
+      for (const MeasurementLandmark& ml : oregs[static_cast<size_t>(m)].point_inliers) {
         object_inlier.insert(ml.measurement);
-      SplitMixedSegment(f, f.segments[sg], m, static_inlier, object_inlier, e->second,
-                        d.mixed_landmark_radius_m, d.min_mixed_claims, cls);
+        const PointMeasurement& pm = f.points[static_cast<size_t>(ml.measurement)];
+        if (pm.has_depth) inlier_points.push_back(pm.p_in_camera);
+      }
+      SplitMixedSegment(f, f.segments[sg], m, static_inlier, object_inlier, in_camera[m],
+                        inlier_points, d.mixed_inlier_radius_m, d.min_mixed_claims, cls);
     }
   }
   if (!*adjacency) *adjacency = SegmentAdjacency(f.segment_labels, depth);

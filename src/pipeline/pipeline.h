@@ -111,20 +111,23 @@ Classification ClassifyMeasurements(const FrameFeatures& frame, bool static_ok,
 // static surface without a depth jump, e.g. a can passing behind a static can. Nothing happens
 // when fewer than `min_claims` of the segment's points are inliers of `map` claimed by it.
 // Otherwise the segment's points labelled static (0) or `map` (through a matched segment), other
-// than `map`'s inliers, are decided one by one against the object's landmarks (`object_points`,
-// in the camera frame) and the "clear" static inliers (those with no object landmark within
-// `radius`):
+// than `map`'s inliers, are decided one by one. `object_points` are the object's landmarks and
+// `inlier_points` the positions of its inliers in this frame, both in the camera frame; "clear"
+// static inliers are those with no object landmark within `radius`.
 //   - a clear static inlier is static; any other static inlier keeps its label (a standing
-//     object can be an inlier of both);
-//   - a 3D point labelled `map` stays unless a clear static inlier is nearer than every object
-//     landmark;
-//   - a 3D point labelled static goes to `map` when an object landmark lies within `radius` and
+//     object is an inlier of both, and its landmarks lie where its points are);
+//   - a 3D point labelled `map` stays unless a clear static inlier is nearer than every inlier
+//     point;
+//   - a 3D point labelled static goes to `map` when an inlier point lies within `radius` and
 //     nearer than every clear static inlier;
 //   - 2D points and other maps' points are left alone.
+// Points are judged by this frame's inliers, not by the landmarks: a landmark a mistake put on
+// the static surface would otherwise pull in more of it every frame.
 void SplitMixedSegment(const FrameFeatures& frame, const Segment& segment, int map,
                        const std::unordered_set<int>& static_inlier,
                        const std::unordered_set<int>& object_inlier,
-                       const std::vector<Eigen::Vector3d>& object_points, double radius,
+                       const std::vector<Eigen::Vector3d>& object_points,
+                       const std::vector<Eigen::Vector3d>& inlier_points, double radius,
                        int min_claims, Classification* cls);
 
 }  // namespace jr

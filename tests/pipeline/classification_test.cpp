@@ -78,9 +78,9 @@ TEST(Classification, FailedRegistrationsClaimNothingAndLostStaticLeavesUnassigne
 }
 
 // One depth segment over an object (x < 0) and the static surface it touches (x > 0): points 0-2
-// inliers of object map 1, 3-4 static inliers, 5 next to an object landmark, 6 next to the static
-// inliers (8 mm) and 1.7 cm from an object landmark, 7 far from everything, 8 a 2D point. The
-// object landmarks lie at x = -0.021 and x = 0.005 (the contact).
+// inliers of object map 1, 3-4 static inliers, 5 next to an object point, 6 next to the static
+// inliers (8 mm) and 1.7 cm from an object point, 7 far from everything, 8 a 2D point. The
+// object points lie at x = -0.021 and x = 0.005 (the contact).
 FrameFeatures MixedFrame() {
   FrameFeatures f;
   const double x[] = {-0.05, -0.04, -0.03, 0.03, 0.04, -0.02, 0.022, -0.30, 0.0};
@@ -96,21 +96,23 @@ FrameFeatures MixedFrame() {
   return f;
 }
 
-const std::vector<Eigen::Vector3d> kMixedLandmarks = {{-0.021, 0.0, 1.0}, {0.005, 0.0, 1.0}};
+const std::vector<Eigen::Vector3d> kMixedObjectPoints = {{-0.021, 0.0, 1.0}, {0.005, 0.0, 1.0}};
 
 TEST(Classification, MixedSegmentSplitsByNearestObjectLandmarkAndStaticInlier) {
   const FrameFeatures f = MixedFrame();
   Classification c;
   c.point_map = {1, 1, 1, 0, 0, 0, 0, 0, 0};
-  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedLandmarks, 0.02, 3, &c);
-  // 5 joins (landmark 1 mm away); 6 stays static (static inlier 3, 8 mm, is nearer than the
-  // landmark, 17 mm); 7 is beyond the radius; inliers and the 2D point are untouched.
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedObjectPoints, kMixedObjectPoints,
+                    0.02, 3, &c);
+  // 5 joins (object point 1 mm away); 6 stays static (static inlier 3, 8 mm, is nearer than the
+  // object point, 17 mm); 7 is beyond the radius; inliers and the 2D point are untouched.
   EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 1, 0, 0, 1, 0, 0, 0}));
-  // Without the static inliers, 6 has only the landmark to go by and joins; 3 (25 mm) and 4
+  // Without the static inliers, 6 has only the object point to go by and joins; 3 (25 mm) and 4
   // (35 mm) are beyond the radius.
   Classification d;
   d.point_map = {1, 1, 1, 0, 0, 0, 0, 0, 0};
-  SplitMixedSegment(f, f.segments[0], 1, {}, {0, 1, 2}, kMixedLandmarks, 0.02, 3, &d);
+  SplitMixedSegment(f, f.segments[0], 1, {}, {0, 1, 2}, kMixedObjectPoints, kMixedObjectPoints,
+                    0.02, 3, &d);
   EXPECT_EQ(d.point_map, (std::vector<int>{1, 1, 1, 0, 0, 1, 1, 0, 0}));
 }
 
@@ -119,31 +121,58 @@ TEST(Classification, MixedMatchedSegmentGivesTheStaticPartBack) {
   // Segment-based registration matched the segment: Algorithm 1 gave all of it to map 1.
   Classification c;
   c.point_map = std::vector<int>(9, 1);
-  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedLandmarks, 0.02, 3, &c);
-  // The static inliers (no object landmark within 2 cm) and 6, nearer to them than to the
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedObjectPoints, kMixedObjectPoints,
+                    0.02, 3, &c);
+  // The static inliers (no object point within 2 cm) and 6, nearer to them than to the
   // object, go back to static; 7 is nearer to the object than to the static inliers and keeps
   // the matched segment's label, and so does the 2D point (nothing to judge it by).
   EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 1, 0, 0, 1, 0, 1, 1}));
-  // An object landmark next to the static inliers (a standing object is an inlier of both):
+  // An object point next to the static inliers (a standing object is an inlier of both):
   // they keep the matched segment's label, and with no clear static inlier left so does 6.
   Classification d;
   d.point_map = std::vector<int>(9, 1);
-  std::vector<Eigen::Vector3d> standing = kMixedLandmarks;
+  std::vector<Eigen::Vector3d> standing = kMixedObjectPoints;
   standing.emplace_back(0.035, 0.0, 1.0);
-  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, standing, 0.02, 3, &d);
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, standing, standing, 0.02, 3, &d);
   EXPECT_EQ(d.point_map, std::vector<int>(9, 1));
+}
+
+// A landmark a mistake put on the static surface (x = 0.018) does not pull in the static point
+// next to it (6, 4 mm): joining needs an inlier of this frame nearby. It still makes static
+// inlier 3 unclear (12 mm), so 3 keeps its label; 4 (22 mm) stays clear.
+TEST(Classification, MixedSegmentJoinsByThisFramesInliersNotByOldLandmarks) {
+  const FrameFeatures f = MixedFrame();
+  std::vector<Eigen::Vector3d> landmarks = kMixedObjectPoints;
+  landmarks.emplace_back(0.018, 0.0, 1.0);
+  const std::vector<Eigen::Vector3d> inliers = {
+      {-0.05, 0.0, 1.0}, {-0.04, 0.0, 1.0}, {-0.03, 0.0, 1.0}};
+  Classification c;
+  c.point_map = {1, 1, 1, 0, 0, 0, 0, 0, 0};
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, landmarks, inliers, 0.02, 3, &c);
+  // 5 joins (inlier 2 at 10 mm); 6 is 52 mm from the nearest inlier.
+  EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 1, 0, 0, 1, 0, 0, 0}));
+  Classification d;
+  d.point_map = std::vector<int>(9, 1);  // a matched segment
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, landmarks, inliers, 0.02, 3, &d);
+  // 3 keeps the matched segment's label, clear 4 goes static, and so does 6 (18 mm from 4, 52 mm
+  // from the nearest inlier); 5 (10 mm from an inlier) and 7 (250 mm from inlier 0, 340 mm from
+  // 4) stay.
+  EXPECT_EQ(d.point_map, (std::vector<int>{1, 1, 1, 1, 0, 1, 0, 1, 1}));
 }
 
 TEST(Classification, MixedSegmentNeedsEnoughInliersOfThatMap) {
   const FrameFeatures f = MixedFrame();
   Classification c;
   c.point_map = {1, 1, 2, 0, 0, 0, 0, 0, 0};  // point 2 belongs to map 2
-  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedLandmarks, 0.02, 3, &c);
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedObjectPoints, kMixedObjectPoints,
+                    0.02, 3, &c);
   EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 2, 0, 0, 0, 0, 0, 0}));
   // Points claimed by map 1 but not its inliers (a matched segment) do not count either.
-  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0}, kMixedLandmarks, 0.02, 2, &c);
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0}, kMixedObjectPoints, kMixedObjectPoints, 0.02,
+                    2, &c);
   EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 2, 0, 0, 0, 0, 0, 0}));
-  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedLandmarks, 0.02, 2, &c);
+  SplitMixedSegment(f, f.segments[0], 1, {3, 4}, {0, 1, 2}, kMixedObjectPoints, kMixedObjectPoints,
+                    0.02, 2, &c);
   EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 2, 0, 0, 1, 0, 0, 0}));
 }
 

@@ -228,28 +228,27 @@ double CsvValue(const fs::path& file, int frame, int map, int column) {
 
 // two_objects_simultaneous: from frame 52 on the can passes behind a static can of the same
 // radius; the depth at the occluding contour is continuous, so one depth segment spans both cans
-// and holds static inliers, which block the whole-segment rule. Deciding such mixed segments
-// point by point (detection.min_mixed_claims) lets the can's map (map 2) take in the can's new
-// points while it turns: more of its points are classified right in frames 52-58 and its map
-// has more landmarks at frame 58 (measured on run seeds 0-5: object F1 0.976-0.987 against
-// 0.939-0.961, 113-127 landmarks against 103-114). Whether the map then survives frames 59-61
-// depends on the run seed (docs/pipeline.md), so that is not asserted here.
-TEST(EndToEndTwoObjects, MixedSegmentsGiveTheCanItsNewPointsBehindTheStaticCan) {
+// and holds static inliers, which block the whole-segment rule, and a matched segment gives all
+// of it to the can. Deciding such mixed segments point by point against the can's inliers
+// (detection.min_mixed_claims) classifies more points right while the cans touch (frames
+// 52-58) and keeps the can's map on the can afterwards (frames 61-89). Measured on run seeds 0-5
+// (docs/pipeline.md): object F1 of frames 52-58 0.954-0.979 against 0.939-0.961, of frames
+// 61-89 0.563-0.921 against 0.452-0.842; the helper's seed is 5, the closest case.
+TEST(EndToEndTwoObjects, MixedSegmentsKeepTheCanApartFromTheStaticCan) {
   test::TempDir tmp;
-  Render("two_objects_simultaneous", 60, tmp / "seq");
+  Render("two_objects_simultaneous", 90, tmp / "seq");
   RunOn(tmp / "seq", tmp / "mixed", {"ba.mode=sync"});
   RunOn(tmp / "seq", tmp / "whole", {"ba.mode=sync", "detection.min_mixed_claims=0"});
   Eval(tmp / "mixed", tmp / "seq");
   Eval(tmp / "whole", tmp / "seq");
-  double f1_mixed = 0, f1_whole = 0;
-  for (int frame = 52; frame <= 58; ++frame) {
-    f1_mixed += CsvValue(tmp / "mixed" / "metrics.classification.csv", frame, -1, 3) / 7;
-    f1_whole += CsvValue(tmp / "whole" / "metrics.classification.csv", frame, -1, 3) / 7;
-  }
-  EXPECT_GT(f1_mixed, f1_whole + 0.01);
-  EXPECT_GT(f1_mixed, 0.97);
-  EXPECT_GT(CsvValue(tmp / "mixed" / "map_stats.csv", 58, 2, 3),
-            CsvValue(tmp / "whole" / "map_stats.csv", 58, 2, 3));
+  auto mean_f1 = [&](const char* run, int first, int last) {
+    double sum = 0;
+    for (int frame = first; frame <= last; ++frame)
+      sum += CsvValue(tmp / run / "metrics.classification.csv", frame, -1, 3);
+    return sum / (last - first + 1);
+  };
+  EXPECT_GT(mean_f1("mixed", 52, 58), mean_f1("whole", 52, 58) + 0.01);
+  EXPECT_GT(mean_f1("mixed", 61, 89), mean_f1("whole", 61, 89) + 0.05);
 }
 
 // object_dominant_view: a big box fills much of the view and starts to move at frame 15; at
