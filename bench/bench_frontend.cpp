@@ -86,6 +86,17 @@ void BM_Planes(benchmark::State& state) {
 }
 BENCHMARK(BM_Planes)->Unit(benchmark::kMillisecond);
 
+// The same frame with the merge normal test off (planes.merge_normal_k_sigma = 0): its cost.
+void BM_PlanesNoNormalTest(benchmark::State& state) {
+  PlaneOptions o;
+  o.merge_normal_k_sigma = 0.0;
+  PlaneWorkspace ws;
+  double merge = 0;
+  for (auto _ : state) merge += ExtractPlanes(Depth(), Intr(), o, &ws).merge_ms;
+  state.counters["merge_ms"] = merge / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_PlanesNoNormalTest)->Unit(benchmark::kMillisecond);
+
 void BM_DepthSegments(benchmark::State& state) {
   const PlaneResult planes = ExtractPlanes(Depth(), Intr(), PlaneOptions());
   size_t n = 0;

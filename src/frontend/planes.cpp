@@ -162,9 +162,42 @@ bool FitsPart(const PlaneFit& f, const Moments& m, const PlaneOptions& o) {
   return PartMse(f, m) <= o.MseThreshold(m.sz / m.n);
 }
 
+// A node's normal for the merge normal test: the eigenvector of its covariance with the expected
+// depth-noise scatter sigma_Z(z)^2 r r^T removed (r = mean / z, the mean viewing ray; one depth
+// for the whole node, which is exact enough for a test), and its uncertainty
+// sigma_n = sigma_Z |r| / sqrt(N lambda_mid) in radians. Without the noise removal a small block
+// seen at a grazing angle tilts towards its rays by sigma_Z^2 / lambda (17 deg for a 10 px block
+// at 3 m), which would fail blocks of the plane they lie on.
+struct NormalStat {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  double sigma = 0.0;
+};
+
+NormalStat NodeNormal(const Moments& m) {
+  NormalStat s;
+  const Eigen::Vector3d mean = m.Mean();
+  if (!(mean.z() > 0.0)) return s;
+  const Eigen::Vector3d ray = mean / mean.z();
+  const double sz = DepthSigma(mean.z());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(m.Covariance() - sz * sz * ray * ray.transpose());
+  s.normal = es.eigenvectors().col(0).normalized();
+  const double lambda_mid = std::max(es.eigenvalues()(1), 1e-12);
+  s.sigma = sz * ray.norm() / std::sqrt(m.n * lambda_mid);
+  return s;
+}
+
+// True when the node's normal is within the test's limit of the union's.
+bool NormalAgrees(const NormalStat& part, const NormalStat& uni, const PlaneOptions& o) {
+  const double c = std::min(1.0, std::fabs(part.normal.dot(uni.normal)));
+  const double limit = o.merge_normal_k_sigma * part.sigma + o.merge_normal_eps_deg * M_PI / 180.0;
+  return std::acos(c) <= limit;
+}
+
 struct Node {
   Moments m;
   PlaneFit fit;
+  NormalStat ns;  // filled when the normal test is on
   std::vector<int> nbrs;
   bool alive = true;
 };
@@ -277,6 +310,10 @@ void PlaneOptions::Check() const {
            "planes: mse_k_sigma and mse_eps_m cannot both be 0");
   JR_CHECK(max_merge_angle_deg > 0.0 && max_merge_angle_deg <= 180.0,
            "planes.max_merge_angle_deg must be in (0, 180], got ", max_merge_angle_deg);
+  JR_CHECK(merge_normal_k_sigma >= 0.0, "planes.merge_normal_k_sigma must be >= 0, got ",
+           merge_normal_k_sigma);
+  JR_CHECK(merge_normal_eps_deg >= 0.0, "planes.merge_normal_eps_deg must be >= 0, got ",
+           merge_normal_eps_deg);
   JR_CHECK(min_plane_pixels >= 1, "planes.min_plane_pixels must be >= 1, got ", min_plane_pixels);
   JR_CHECK(max_rms_k_sigma >= 0.0, "planes.max_rms_k_sigma must be >= 0, got ", max_rms_k_sigma);
   JR_CHECK(rms_eps_m >= 0.0, "planes.rms_eps_m must be >= 0, got ", rms_eps_m);
@@ -361,6 +398,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       node.m = m;
       node.fit = Fit(m);
       if (node.fit.mse > options.BlockMseThreshold(node.fit.centroid.z())) continue;
+      if (options.merge_normal_k_sigma > 0.0) node.ns = NodeNormal(m);
       block_valid[static_cast<size_t>(by * bw + bx)] = 1;
     }
   }
@@ -467,13 +505,20 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       best = -1;
     }
     PlaneFit best_fit;
+    NormalStat best_ns;
     if (best >= 0) best_fit = Fit(best_m);
-    if (best >= 0 && options.merge_part_test &&
-        (!FitsPart(best_fit, nodes[static_cast<size_t>(a)].m, options) ||
-         !FitsPart(best_fit, nodes[static_cast<size_t>(best)].m, options))) {
+    const bool normal_test = options.merge_normal_k_sigma > 0.0;
+    if (best >= 0 && normal_test) best_ns = NodeNormal(best_m);
+    if (best >= 0 &&
+        ((options.merge_part_test &&
+          (!FitsPart(best_fit, nodes[static_cast<size_t>(a)].m, options) ||
+           !FitsPart(best_fit, nodes[static_cast<size_t>(best)].m, options))) ||
+         (normal_test && (!NormalAgrees(nodes[static_cast<size_t>(a)].ns, best_ns, options) ||
+                          !NormalAgrees(nodes[static_cast<size_t>(best)].ns, best_ns, options))))) {
       // The union's average fit passes but one part lies off the merged plane (a step between
-      // two parallel surfaces, e.g. a table's front edge and a leg 2.5 cm behind it): these two
-      // never merge; a stays in the heap to merge with its other neighbours.
+      // two parallel surfaces, e.g. a table's front edge and a leg 2.5 cm behind it), or one
+      // part's normal is off the union's beyond its noise (a curved surface touching a plane):
+      // these two never merge; a stays in the heap to merge with its other neighbours.
       auto& na = nodes[static_cast<size_t>(a)].nbrs;
       auto& nb = nodes[static_cast<size_t>(best)].nbrs;
       na.erase(std::remove(na.begin(), na.end(), best), na.end());
@@ -497,6 +542,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     Node merged;
     merged.m = best_m;
     merged.fit = best_fit;
+    merged.ns = best_ns;
     merged.nbrs = nodes[static_cast<size_t>(a)].nbrs;
     merged.nbrs.insert(merged.nbrs.end(), nodes[static_cast<size_t>(best)].nbrs.begin(),
                        nodes[static_cast<size_t>(best)].nbrs.end());

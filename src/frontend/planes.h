@@ -55,6 +55,14 @@ struct PlaneOptions {
   double block_step_k_sigma = 3.0;    // >= 0
   double block_step_eps_m = 0.002;    // m, >= 0
   double max_merge_angle_deg = 45.0;  // nodes whose normals differ more never merge, (0, 180]
+  // Normal test on the parts of a merge: each node's own normal (noise scatter removed) must lie
+  // within merge_normal_k_sigma sigma_n + merge_normal_eps_deg of the union's, where sigma_n =
+  // sigma_Z(Z) / sqrt(N lambda_mid) is the node's normal uncertainty (N points, lambda_mid its
+  // smaller in-plane variance). The MSE thresholds cannot tell a small block of a gently curved
+  // surface from a plane (at 1.3 m a 10 px block tilted 30 deg still fits within mse_eps_m); its
+  // normal can: sigma_n of such a block is ~2 deg. 0 disables the test.
+  double merge_normal_k_sigma = 4.0;  // >= 0
+  double merge_normal_eps_deg = 2.0;  // >= 0
   // Merge test on the parts, not only the union: each of the two nodes must fit the merged plane
   // (mean squared distance <= T at its own depth). The union's MSE alone lets a node grow block by
   // block across a small depth step between parallel surfaces (a table's front edge and a leg
@@ -65,11 +73,10 @@ struct PlaneOptions {
   // Pixels join a plane only within this many blocks of its block-level region (-1: anywhere
   // connected). Unbounded growth follows surfaces that touch the plane tangentially.
   int refine_reach_blocks = 1;
-  double refine_k_sigma = 3.0;
+  double refine_k_sigma = 3.0;  // a pixel joins a plane within refine_k_sigma sigma_Z(Z), > 0
   // PlaneResult::support_pixels: the unlabelled pixels connected to a plane (no depth
   // discontinuity) through pixels within support_k_sigma sigma_Z of its final plane. 0: off.
-  double support_k_sigma =
-      3.0;  // >= 0  // a pixel joins a plane within refine_k_sigma sigma_Z(Z), > 0
+  double support_k_sigma = 3.0;  // >= 0
 
   // Final check on each refined plane: its MSE must not exceed max_rms_k_sigma^2 times the mean
   // sigma_Z^2 of its pixels plus rms_eps_m^2. The merge threshold's eps lets gently curved

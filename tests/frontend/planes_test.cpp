@@ -156,6 +156,7 @@ TEST(Planes, StepBetweenParallelPlanesIsNotMerged) {
   const test::SynthScene scene = TableEdgeOverLeg(&edge, &leg);
   PlaneOptions before;  // the merge and block tests of this change off: the step is merged
   before.merge_part_test = false;
+  before.merge_normal_k_sigma = 0.0;  // later, and also stops this merge on its own
   before.block_bend_k_sigma = 0.0;
   before.block_step_k_sigma = 0.0;
   before.block_mse_eps_m = before.mse_eps_m;
@@ -199,6 +200,48 @@ TEST(Planes, StepBetweenParallelPlanesIsNotMerged) {
   // Without them the step is bridged: the edge strip is lost (merged into a union that fails the
   // final fit check) or tilted.
   EXPECT_GE(failed_before, 2);
+}
+
+// A ball in front of a wall at 1.3 m. Near each point a 10 px block of the ball fits a plane
+// within the MSE thresholds (at 1.3 m a block tilted 30 deg off a plane is still within
+// mse_eps_m), so the MSE tests alone carve it into facet planes. The merge normal test compares
+// each node's normal with the union's against the node's normal noise (about 2 deg for a block
+// here) and leaves the ball to the depth segments.
+TEST(Planes, BallIsNotCarvedIntoFacets) {
+  PlaneOptions off;
+  off.merge_normal_k_sigma = 0.0;
+  for (const double radius : {0.1, 0.2}) {
+    test::SynthScene scene;
+    scene.planes = {{2, 2.5, 2}};
+    scene.spheres = {{Eigen::Vector3d(0.0, 0.0, 1.3 + radius), radius, 4}};
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      SCOPED_TRACE(testing::Message() << "radius " << radius << " seed " << seed);
+      const test::SynthFrame f = test::RenderSynth(scene, true, seed);
+      double on_plane[2] = {0, 0};  // share of the ball's pixels on a plane: test off, on
+      for (int on = 0; on < 2; ++on) {
+        const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, on ? PlaneOptions() : off);
+        int ball = 0, labelled = 0;
+        for (int v = 0; v < f.face.rows; ++v) {
+          for (int u = 0; u < f.face.cols; ++u) {
+            if (f.instance.at<int>(v, u) != 4) continue;
+            ++ball;
+            labelled += r.labels.at<int>(v, u) >= 0;
+          }
+        }
+        ASSERT_GT(ball, 1000);
+        on_plane[on] = static_cast<double>(labelled) / ball;
+        if (on) {  // the wall is still one plane
+          const Evaluation e = Evaluate(r, f, 640 * 480 / 100);
+          ASSERT_EQ(e.faces.size(), 1u);
+          ASSERT_GE(e.faces[0].detected, 0);
+          EXPECT_LE(e.faces[0].angle_deg, 1.0);
+          EXPECT_GE(e.faces[0].coverage, 0.9);
+        }
+      }
+      EXPECT_LE(on_plane[1], 0.05);
+      EXPECT_GE(on_plane[0], 0.25);  // measured 0.40-0.77: without the test the ball is carved
+    }
+  }
 }
 
 TEST(Planes, Deterministic) {
