@@ -89,6 +89,8 @@ void Describe(PlaneOptions& o, V& v) {
   v("block_step_k_sigma", o.block_step_k_sigma);
   v("block_step_eps_m", o.block_step_eps_m);
   v("max_merge_angle_deg", o.max_merge_angle_deg);
+  v("merge_normal_k_sigma", o.merge_normal_k_sigma);
+  v("merge_normal_eps_deg", o.merge_normal_eps_deg);
   v("merge_part_test", o.merge_part_test);
   v("min_plane_pixels", o.min_plane_pixels);
   v("refine", o.refine);
@@ -224,6 +226,7 @@ void Describe(RegistrationConfig& o, V& v) {
   v("fuse_max_translation_m", o.fuse_max_translation_m);
   v("fuse_max_rotation_deg", o.fuse_max_rotation_deg);
   v("plane_relocalisation", o.plane_relocalisation);
+  v("plane_hypothesis_min_lead", o.plane_hypothesis_min_lead);
   v("plane_hypotheses", o.plane_hypotheses);
   v("plane_verification", o.plane_verification);
 }
@@ -241,6 +244,8 @@ template <class V>
 void Describe(DetectionOptions& o, V& v) {
   v("enabled", o.enabled);
   v("min_outlier_ratio", o.min_outlier_ratio);
+  v("min_outlier_ratio_large", o.min_outlier_ratio_large);
+  v("large_segment_matched", o.large_segment_matched);
   v("min_matched", o.min_matched);
   v("min_outliers", o.min_outliers);
   v("evidence_frames", o.evidence_frames);

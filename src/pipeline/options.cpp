@@ -12,11 +12,15 @@ void RegistrationConfig::Check() const {
   plane_verification.Check();
   JR_CHECK(fuse_max_translation_m > 0, "registration.fuse_max_translation_m must be > 0");
   JR_CHECK(fuse_max_rotation_deg > 0, "registration.fuse_max_rotation_deg must be > 0");
+  JR_CHECK(plane_hypothesis_min_lead >= 0, "registration.plane_hypothesis_min_lead must be >= 0");
 }
 
 void DetectionOptions::Check() const {
   JR_CHECK(min_outlier_ratio > 0 && min_outlier_ratio <= 1,
            "detection.min_outlier_ratio must be in (0, 1]");
+  JR_CHECK(min_outlier_ratio_large > 0 && min_outlier_ratio_large <= 1,
+           "detection.min_outlier_ratio_large must be in (0, 1]");
+  JR_CHECK(large_segment_matched >= 1, "detection.large_segment_matched must be >= 1");
   JR_CHECK(min_matched >= 1, "detection.min_matched must be >= 1");
   JR_CHECK(min_outliers >= 1, "detection.min_outliers must be >= 1");
   JR_CHECK(evidence_frames >= 1, "detection.evidence_frames must be >= 1");

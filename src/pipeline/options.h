@@ -71,6 +71,12 @@ struct RegistrationConfig {
   // matched to frame planes (registration/plane_hypotheses.h); each is verified by matching by
   // projection and RANSAC (plane_verification), and the verified one with most inliers wins.
   bool plane_relocalisation = true;
+  // Among the verified hypotheses with at most this many inliers fewer than the most, the one
+  // whose point inliers have the lowest median descriptor distance wins: a box's faces are
+  // symmetric as planes, and on scene 1 (run seed 1) a pose turned by 120 deg verified with 8
+  // inliers, as many as the right one; its point matches were worse (median SIFT distance 476
+  // against 380). 0: the most inliers win (ties: the cheaper hypothesis). >= 0.
+  int plane_hypothesis_min_lead = 2;
   PlaneHypothesisOptions plane_hypotheses;
   FrameRegistrationOptions plane_verification = DefaultPlaneHypothesisVerification();
   void Check() const;
@@ -82,8 +88,16 @@ struct DetectionOptions {
   // A segment is moving when, of its 3D points matched to static landmarks, at least this
   // fraction are outliers of the static registration ...
   double min_outlier_ratio = 0.7;  // (0, 1]
-  int min_matched = 3;             // ... and at least this many matched, >= 1
-  int min_outliers = 3;            // ... and at least this many outliers, >= 1
+  // ... or, when at least large_segment_matched are matched, this lower fraction: a ratio over
+  // many matches is firm evidence. Since the plane merge normal test a toy is one pure depth
+  // segment instead of small facets, and it also holds the points near its rotation axis, still
+  // static inliers in its first moving frame (the robot toy at frame 24: 23 outliers of 41
+  // matches; detected there instead of 3 frames later). Over a few matches 0.5 is noise: 3 of 6
+  // started a spurious map on two_objects (run seed 2).
+  double min_outlier_ratio_large = 0.5;  // (0, 1]
+  int large_segment_matched = 20;        // >= 1
+  int min_matched = 3;                   // ... and at least this many matched, >= 1
+  int min_outliers = 3;                  // ... and at least this many outliers, >= 1
   // Frames in a row with a detection before a map is initialised (1 = the paper: at once).
   int evidence_frames = 1;  // >= 1
   // Beyond the paper (b): split the moving segments into groups of consistent motion, one map

@@ -87,10 +87,17 @@ MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam,
   return m;
 }
 
+bool PosesAgree(const Rigid3& a, const Rigid3& b, double max_t, double max_rot_deg) {
+  const Rigid3 d = a.Inverse() * b;
+  return d.translation.norm() <= max_t && RotationAngle(d) * 180.0 / M_PI <= max_rot_deg;
+}
+
 // Relocalisation of an object map under plane-triplet hypotheses (RegistrationConfig::
 // plane_relocalisation): frame planes that are not inliers of the static registration, matched
 // to the map's plane landmarks; each hypothesis verified by matching by projection and RANSAC.
-// The verified hypothesis with most inliers wins; unsuccessful result when none verifies.
+// Among the verified hypotheses within plane_hypothesis_min_lead inliers of the most, the one
+// whose point inliers have the lowest median descriptor distance wins; unsuccessful result when
+// none verifies.
 RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intrinsics& cam,
                                              const LandmarkSet& map,
                                              const RegistrationResult* static_reg,
@@ -113,21 +120,48 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   const std::vector<PlaneHypothesis> hyps =
       PlaneTripletHypotheses(f.planes, candidates, map.planes, centroid, o.plane_hypotheses);
   const FrameRegistrationOptions& v = o.plane_verification;
+  struct Verified {
+    RegistrationResult reg;
+    double median_distance;
+  };
+  std::vector<Verified> verified;
   for (size_t h = 0; h < hyps.size(); ++h) {
     const Rigid3& T = hyps[h].map_from_camera;
     const std::vector<DescriptorMatch> matches = MatchByProjection(f, map, T, cam, v.projection);
     const std::vector<IndexPair> planes = MatchPlanes(f.planes, map.planes, T, v.predicted_planes);
     RegistrationResult r = RegisterMatches(f, cam, map, matches, planes, v.ransac, seed + h);
+    // Median descriptor distance of the point inliers: the texture decides what the planes'
+    // symmetry cannot.
+    std::unordered_map<int, float> by_query;
+    for (const DescriptorMatch& m : matches) by_query[m.query] = m.distance;
+    std::vector<float> dist;
+    for (const MeasurementLandmark& m : r.point_inliers) dist.push_back(by_query[m.measurement]);
+    double median = std::numeric_limits<double>::infinity();
+    if (!dist.empty()) {
+      std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
+      median = dist[dist.size() / 2];
+    }
     LogDebug("  plane hypothesis ", h, " (cost ", hyps[h].cost, "): ", r.success ? "ok" : r.reason,
-             " (", r.num_matched, " matched, ", r.num_inliers, " inliers)");
-    if (r.success && (!best.success || r.num_inliers > best.num_inliers)) best = std::move(r);
+             " (", r.num_matched, " matched, ", r.num_inliers,
+             " inliers, median descriptor distance ", median, ")");
+    if (r.success) verified.push_back({std::move(r), median});
   }
+  // The most inliers win; among the hypotheses within plane_hypothesis_min_lead inliers of the
+  // most, the one whose point inliers match best (lowest median descriptor distance).
+  size_t win = 0;
+  int most = 0;
+  for (const Verified& x : verified) most = std::max(most, x.reg.num_inliers);
+  for (size_t i = 0; i < verified.size(); ++i) {
+    const Verified& x = verified[i];
+    const Verified& w = verified[win];
+    if (most - x.reg.num_inliers > o.plane_hypothesis_min_lead) continue;
+    if (most - w.reg.num_inliers > o.plane_hypothesis_min_lead ||
+        (o.plane_hypothesis_min_lead > 0 && x.median_distance < w.median_distance)) {
+      win = i;
+    }
+  }
+  if (!verified.empty()) best = std::move(verified[win].reg);
   return best;
-}
-
-bool PosesAgree(const Rigid3& a, const Rigid3& b, double max_t, double max_rot_deg) {
-  const Rigid3 d = a.Inverse() * b;
-  return d.translation.norm() <= max_t && RotationAngle(d) * 180.0 / M_PI <= max_rot_deg;
 }
 
 // The fused registration of one object map (paper: segment-based first, frame-based second).
@@ -888,8 +922,9 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         LogDebug("frame ", frame, " segment ", s, ": ", seg.points.size(), " points, ", matched,
                  " static-matched, ", outliers, " outliers");
       }
-      if (matched < d.min_matched || outliers < d.min_outliers ||
-          outliers < d.min_outlier_ratio * matched) {
+      const double ratio =
+          matched >= d.large_segment_matched ? d.min_outlier_ratio_large : d.min_outlier_ratio;
+      if (matched < d.min_matched || outliers < d.min_outliers || outliers < ratio * matched) {
         continue;
       }
       // The outlier matches of a moving segment share one rigid motion; wrong descriptor

@@ -59,10 +59,16 @@ TEST(PipelineConfig, UnknownKeysWrongTypesAndBadValuesAreErrors) {
   EXPECT_NE(ErrorOf([] { ResolvePipelineConfig("", {"ba.mode=3"}); }), "");
   EXPECT_NE(ErrorOf([] { ResolvePipelineConfig("", {"ba.mode=sometimes"}); }).find("ba.mode"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([] {
-              ResolvePipelineConfig("", {"detection.min_outlier_ratio=0"});
-            }).find("min_outlier_ratio"),
-            std::string::npos);
+  // Out-of-range values: the error names the field.
+  const std::pair<std::string, std::string> bad[] = {
+      {"detection.min_outlier_ratio=0", "min_outlier_ratio"},
+      {"detection.min_outlier_ratio_large=1.5", "min_outlier_ratio_large"},
+      {"registration.plane_hypothesis_min_lead=-1", "plane_hypothesis_min_lead"},
+      {"frontend.planes.merge_normal_k_sigma=-1", "merge_normal_k_sigma"}};
+  for (const auto& [set, field] : bad) {
+    EXPECT_NE(ErrorOf([&set] { ResolvePipelineConfig("", {set}); }).find(field), std::string::npos)
+        << set;
+  }
   EXPECT_NE(ErrorOf([] {
               ResolvePipelineConfig("", {"registration.frame.matcher.method=\"fast\""});
             }).find("method"),

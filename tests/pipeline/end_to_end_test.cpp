@@ -182,6 +182,15 @@ std::map<int, std::pair<double, double>> ObjectErrors(const fs::path& run, int g
   return out;
 }
 
+// The box's pose error in frames 45 and 46 (from ObjectErrors) is below 1 cm and 2 deg.
+void ExpectBoxRightThroughTheTurn(const std::map<int, std::pair<double, double>>& errors) {
+  for (int frame : {45, 46}) {
+    ASSERT_TRUE(errors.count(frame)) << "frame " << frame << " not localised";
+    EXPECT_LT(errors.at(frame).first, 0.01) << frame;
+    EXPECT_LT(errors.at(frame).second, 2.0) << frame;
+  }
+}
+
 // paper_scene1_desk_discrete: at frame 45 the box turns by 50 degrees while the camera jumps, and
 // SIFT finds no correct match between the new view and the box's map. Pose hypotheses from
 // triplets of the box's faces (registration.plane_relocalisation), verified by matching by
@@ -195,16 +204,29 @@ TEST(EndToEndScene1, PlaneHypothesesKeepTheBoxThroughItsFiftyDegreeTurn) {
   Eval(tmp / "planes", tmp / "seq");
   Eval(tmp / "none", tmp / "seq");
   const auto a = ObjectErrors(tmp / "planes", 1), b = ObjectErrors(tmp / "none", 1);
-  for (int frame : {45, 46}) {
-    ASSERT_TRUE(a.count(frame)) << "frame " << frame << " not localised with plane hypotheses";
-    EXPECT_LT(a.at(frame).first, 0.01) << frame;
-    EXPECT_LT(a.at(frame).second, 2.0) << frame;
-  }
+  ExpectBoxRightThroughTheTurn(a);
   EXPECT_FALSE(b.count(45)) << "the box was found at frame 45 without plane hypotheses";
   bool event = false;
   for (const std::string& e : with.events)
     event |= e.find("(plane hypotheses)") != std::string::npos;
   EXPECT_TRUE(event);
+}
+
+// The same turn on run seed 1: two hypotheses verify with 8 inliers each, the right pose and one
+// turned by 120 deg (a box's faces are symmetric as planes). The one whose point inliers match
+// best (lowest median descriptor distance; registration.plane_hypothesis_min_lead) is the right
+// one; the most-inliers rule alone keeps the first, and the box's map goes on at the wrong pose.
+TEST(EndToEndScene1, DescriptorDistanceDecidesBetweenSymmetricPlaneHypotheses) {
+  test::TempDir tmp;
+  Render("paper_scene1_desk_discrete", 47, tmp / "seq");
+  RunOn(tmp / "seq", tmp / "lead", {"ba.mode=sync"}, 1);
+  RunOn(tmp / "seq", tmp / "most", {"ba.mode=sync", "registration.plane_hypothesis_min_lead=0"}, 1);
+  Eval(tmp / "lead", tmp / "seq");
+  Eval(tmp / "most", tmp / "seq");
+  const auto a = ObjectErrors(tmp / "lead", 1), b = ObjectErrors(tmp / "most", 1);
+  ExpectBoxRightThroughTheTurn(a);
+  ASSERT_TRUE(b.count(46));
+  EXPECT_GT(b.at(46).second, 30.0) << "the most-inliers rule picked the right pose here";
 }
 
 // Column `column` (0-based) of RUN/FILE's rows whose first column is `frame` and, with
@@ -273,12 +295,16 @@ TEST(EndToEndObjectDominant, PartsMovingLikeATrackedObjectJoinItsMap) {
 // paper_scene2_robot_toy: the toy's texture gives few keypoints and its registration few
 // inliers. A segment the object map claimed part of (at least detection.min_claimed_fraction),
 // that holds no static inlier and lies within the object's extent, goes to the object whole;
-// without that rule most of the toy's points stay static.
+// without that rule most of the toy's points stay static when the toy is split into many
+// segments. Since the plane merge normal test the toy is one depth segment, which segment-based
+// registration matches whole (both runs 0.983 on 40 frames), so the test splits it as before:
+// facets, frontend.planes.merge_normal_k_sigma = 0 (real sensors and other objects still split).
 TEST(EndToEndScene2, WholeSegmentClaimRaisesObjectF1WithoutContamination) {
   test::TempDir tmp;
   Render("paper_scene2_robot_toy", 40, tmp / "seq");
-  RunOn(tmp / "seq", tmp / "claim", {"ba.mode=sync"});
-  RunOn(tmp / "seq", tmp / "inliers", {"ba.mode=sync", "detection.min_claimed_fraction=2"});
+  const std::string facets = "frontend.planes.merge_normal_k_sigma=0";
+  RunOn(tmp / "seq", tmp / "claim", {"ba.mode=sync", facets});
+  RunOn(tmp / "seq", tmp / "inliers", {"ba.mode=sync", facets, "detection.min_claimed_fraction=2"});
   const Json a = Eval(tmp / "claim", tmp / "seq");
   const Json b = Eval(tmp / "inliers", tmp / "seq");
   ASSERT_FALSE(a["objects"][0]["map_id"].is_null());

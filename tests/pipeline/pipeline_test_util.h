@@ -19,13 +19,13 @@ namespace jr::test {
 inline std::string Bin() { return (BinDir() / "jointrecon").string(); }
 
 inline RunSummary RunOn(const std::filesystem::path& seq, const std::filesystem::path& out,
-                        std::vector<std::string> sets = {}) {
+                        std::vector<std::string> sets = {}, uint64_t seed = 5) {
   ResolvedConfig rc = ResolvePipelineConfig("", sets);
   rc.options.vocabulary = (SourceDir() / "scenes/vocab/default_k64.vocab").string();
   RunOptions ro;
   ro.out_dir = out;
   ro.overwrite = true;
-  ro.seed = 5;
+  ro.seed = seed;
   ro.config = rc.json;
   ro.pipeline = rc.options;
   ro.progress = false;
