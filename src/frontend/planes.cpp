@@ -358,6 +358,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
 
   const int bs = options.block_size;
   const double bend_k = options.block_bend_k_sigma;
+  const bool normal_test = options.merge_normal_k_sigma > 0.0;
   const int bw = w / bs, bh = h / bs;  // a partial last row/column of blocks is left to phase 3
   result.num_blocks = bw * bh;
   std::vector<Node> nodes(static_cast<size_t>(bw * bh));
@@ -398,7 +399,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       node.m = m;
       node.fit = Fit(m);
       if (node.fit.mse > options.BlockMseThreshold(node.fit.centroid.z())) continue;
-      if (options.merge_normal_k_sigma > 0.0) node.ns = NodeNormal(m);
+      if (normal_test) node.ns = NodeNormal(m);
       block_valid[static_cast<size_t>(by * bw + bx)] = 1;
     }
   }
@@ -507,7 +508,6 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     PlaneFit best_fit;
     NormalStat best_ns;
     if (best >= 0) best_fit = Fit(best_m);
-    const bool normal_test = options.merge_normal_k_sigma > 0.0;
     if (best >= 0 && normal_test) best_ns = NodeNormal(best_m);
     if (best >= 0 &&
         ((options.merge_part_test &&

@@ -87,11 +87,6 @@ MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam,
   return m;
 }
 
-bool PosesAgree(const Rigid3& a, const Rigid3& b, double max_t, double max_rot_deg) {
-  const Rigid3 d = a.Inverse() * b;
-  return d.translation.norm() <= max_t && RotationAngle(d) * 180.0 / M_PI <= max_rot_deg;
-}
-
 // Relocalisation of an object map under plane-triplet hypotheses (RegistrationConfig::
 // plane_relocalisation): frame planes that are not inliers of the static registration, matched
 // to the map's plane landmarks; each hypothesis verified by matching by projection and RANSAC.
@@ -146,22 +141,25 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
              " inliers, median descriptor distance ", median, ")");
     if (r.success) verified.push_back({std::move(r), median});
   }
-  // The most inliers win; among the hypotheses within plane_hypothesis_min_lead inliers of the
-  // most, the one whose point inliers match best (lowest median descriptor distance).
-  size_t win = 0;
+  // Of the hypotheses within plane_hypothesis_min_lead inliers of the most, the first (cheapest)
+  // one whose point inliers match best (lowest median descriptor distance) wins; with a lead of
+  // 0, the first with the most inliers.
   int most = 0;
   for (const Verified& x : verified) most = std::max(most, x.reg.num_inliers);
-  for (size_t i = 0; i < verified.size(); ++i) {
-    const Verified& x = verified[i];
-    const Verified& w = verified[win];
+  Verified* win = nullptr;
+  for (Verified& x : verified) {
     if (most - x.reg.num_inliers > o.plane_hypothesis_min_lead) continue;
-    if (most - w.reg.num_inliers > o.plane_hypothesis_min_lead ||
-        (o.plane_hypothesis_min_lead > 0 && x.median_distance < w.median_distance)) {
-      win = i;
+    if (!win || (o.plane_hypothesis_min_lead > 0 && x.median_distance < win->median_distance)) {
+      win = &x;
     }
   }
-  if (!verified.empty()) best = std::move(verified[win].reg);
+  if (win) best = std::move(win->reg);
   return best;
+}
+
+bool PosesAgree(const Rigid3& a, const Rigid3& b, double max_t, double max_rot_deg) {
+  const Rigid3 d = a.Inverse() * b;
+  return d.translation.norm() <= max_t && RotationAngle(d) * 180.0 / M_PI <= max_rot_deg;
 }
 
 // The fused registration of one object map (paper: segment-based first, frame-based second).
