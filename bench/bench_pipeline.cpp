@@ -8,6 +8,8 @@
 // $TMPDIR/jr_bench_pipeline/<scene> (rendered again when its renderer version is not the current
 // one) and its frames are loaded into memory before timing, so disk reads are not measured.
 //   JR_BENCH_FRAMES=N limits the frames per scene (default 60).
+//   JR_BENCH_SET="k=v k=v" adds config overrides (as `jointrecon run --set`) to every BM_Pipeline
+//   variant, for A/B measurements of an option.
 // The per-stage benchmarks of the mapping side (BM_Lift3d, BM_Classification, BM_MapUpdate,
 // BM_BundleAdjustmentSolve) work on the maps the pipeline built over the first frames of
 // paper_scene2_robot_toy (BA off while building), so they time the real inputs of those stages.
@@ -28,6 +30,8 @@
 
 #include "bench/tuned_main.h"
 #include "core/fs.h"
+#include "core/strings.h"
+#include "core/timer.h"
 #include "frontend/depth_util.h"
 #include "frontend/frontend.h"
 #include "frontend/points.h"
@@ -121,9 +125,14 @@ void BM_Pipeline(benchmark::State& state) {
   const auto& frames = Frames(scene, &intr);
   std::vector<std::string> sets = {sync ? "ba.mode=sync" : "ba.mode=async",
                                    "frontend.num_threads=" + std::to_string(threads)};
-  if (preset == 1) sets.push_back("frontend.points.upsample=false");
+  if (preset == 1) {
+    for (const std::string& kv : jr::FastPresetSets()) sets.push_back(kv);
+  }
   if (preset == 2) sets.push_back("frontend.points.max_features=1000");
   if (preset == 3) sets.push_back("frontend.points.detector=orb");
+  if (const char* extra = std::getenv("JR_BENCH_SET")) {
+    for (const std::string_view kv : jr::SplitWhitespace(extra)) sets.emplace_back(kv);
+  }
   jr::ResolvedConfig rc = jr::ResolvePipelineConfig("", sets);
   const jr::Vocabulary vocab =
       jr::LoadVocabulary(jr::test::SourceDir() / (preset == 3 ? "scenes/vocab/orb_k64.vocab"
@@ -131,7 +140,7 @@ void BM_Pipeline(benchmark::State& state) {
   const int threads_before = cv::getNumThreads();
   cv::setNumThreads(threads);
   std::map<std::string, std::vector<double>> stage_ms;
-  std::vector<double> frame_ms;
+  std::vector<double> frame_ms, finish_ms;
   int64_t processed = 0;
   double cpu_s = 0.0, rss_growth = 0.0;
   for (auto _ : state) {
@@ -149,7 +158,9 @@ void BM_Pipeline(benchmark::State& state) {
       rss_growth = std::max(rss_growth, RssMb() - rss0);
       ++processed;
     }
+    const jr::Timer finish;
     pipe.Finish();
+    finish_ms.push_back(finish.ElapsedMs());
     cpu_s += CpuSeconds() - cpu0;
   }
   cv::setNumThreads(threads_before);
@@ -166,6 +177,8 @@ void BM_Pipeline(benchmark::State& state) {
   state.counters["frame_p95_ms"] = Percentile(frame_ms, 0.95);
   state.counters["cpu_ms_per_frame"] = 1000.0 * cpu_s / n;
   state.counters["rss_growth_mb"] = rss_growth;
+  // Pipeline::Finish(): waiting for a running async BA, then the final BA of every map.
+  state.counters["finish_ms"] = Percentile(finish_ms, 0.5);
   for (const auto& [name, v] : stage_ms) {
     state.counters[name + "_median_ms"] = Percentile(v, 0.5);
     state.counters[name + "_p95_ms"] = Percentile(v, 0.95);

@@ -50,7 +50,9 @@ int CmdRun(int argc, char** argv) {
   p.Option("seed", "S", "random seed (default 0)");
   p.Option("frames", "N", "process only the first N frames");
   p.Option("init-object-mask", "PNG", "same as --set init.object_mask=PNG");
-  p.Flag("fast", "the fast preset (SIFT without its upsampled octave)");
+  p.Flag("fast",
+         "the fast preset (docs/pipeline.md): SIFT without its upsampled octave, BA over the last "
+         "10 keyframes");
   p.Flag("print-config", "print the resolved config JSON and exit");
   p.Flag("quiet", "no progress on stderr");
   p.Flag("verbose", "debug log on stderr (per-segment detection statistics)");
@@ -59,7 +61,7 @@ int CmdRun(int argc, char** argv) {
   if (p.Has("verbose")) SetLogLevel(LogLevel::kDebug);
 
   std::vector<std::string> sets;
-  if (p.Has("fast")) sets.push_back("frontend.points.upsample=false");
+  if (p.Has("fast")) sets = FastPresetSets();
   for (const std::string& s : p.GetAll("set")) sets.push_back(s);
   if (auto m = p.Get("init-object-mask")) sets.push_back("init.object_mask=\"" + *m + "\"");
   ResolvedConfig rc = ResolvePipelineConfig(p.GetOr("config", ""), sets);

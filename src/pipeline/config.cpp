@@ -331,6 +331,8 @@ ResolvedConfig ResolvePipelineConfig(const std::string& config_file,
   return rc;
 }
 
-Json FastPresetOverrides() { return Json{{"frontend", {{"points", {{"upsample", false}}}}}}; }
+std::vector<std::string> FastPresetSets() {
+  return {"frontend.points.upsample=false", "ba.window_keyframes=10"};
+}
 
 }  // namespace jr

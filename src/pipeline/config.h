@@ -26,7 +26,8 @@ struct ResolvedConfig {
 ResolvedConfig ResolvePipelineConfig(const std::string& config_file,
                                      const std::vector<std::string>& set_overrides);
 
-// The documented fast preset (docs/pipeline.md): SIFT without its upsampled octave.
-Json FastPresetOverrides();
+// The documented fast preset (docs/pipeline.md) as `--set` assignments, applied before the
+// user's own: SIFT without its upsampled octave, bundle adjustment over the last 10 keyframes.
+std::vector<std::string> FastPresetSets();
 
 }  // namespace jr

@@ -52,6 +52,20 @@ TEST(PipelineConfig, SetOverridesAndConfigFileMergeInOrder) {
   EXPECT_EQ(rc.json["detection"]["min_matched"], 9);
 }
 
+// `jointrecon run --fast` and bench_pipeline's fast variant take the preset from one place; its
+// assignments must resolve, and the user's own --set (applied after) must win over them.
+TEST(PipelineConfig, FastPresetResolvesAndUserSetsWin) {
+  const ResolvedConfig fast = ResolvePipelineConfig("", FastPresetSets());
+  EXPECT_FALSE(fast.options.frontend.points.upsample);
+  EXPECT_EQ(fast.options.ba.window_keyframes, 10);
+  const ResolvedConfig def = ResolvePipelineConfig("", {});
+  EXPECT_TRUE(def.options.frontend.points.upsample);
+  EXPECT_EQ(def.options.ba.window_keyframes, 0);
+  std::vector<std::string> sets = FastPresetSets();
+  sets.push_back("ba.window_keyframes=0");
+  EXPECT_EQ(ResolvePipelineConfig("", sets).options.ba.window_keyframes, 0);
+}
+
 TEST(PipelineConfig, UnknownKeysWrongTypesAndBadValuesAreErrors) {
   EXPECT_NE(
       ErrorOf([] { ResolvePipelineConfig("", {"detection.no_such_key=1"}); }).find("no_such_key"),
