@@ -15,6 +15,7 @@
 #include "eval/frontend_quality.h"
 #include "frontend/frontend.h"
 #include "io/sequence.h"
+#include "pipeline/config.h"
 #include "render/render_sequence.h"
 #include "scene/scene.h"
 
@@ -75,6 +76,7 @@ int CmdFescore(int argc, char** argv) {
   p.Option("work", "DIR", "keep the rendered sequences here (default: a temporary folder)");
   p.Option("threads", "N", "front-end threads (default 1)");
   p.Flag("fast", "fast SIFT preset (points.upsample = false)");
+  p.Option("set", "k=v", "override a front-end option, e.g. frontend.planes.refine=false", true);
   p.Flag("quiet", "no progress output");
   if (!p.Parse(argc, argv)) return 0;
   if (!p.Has("scene")) throw UsageError("fescore: at least one --scene is required");
@@ -90,7 +92,7 @@ int CmdFescore(int argc, char** argv) {
   if (render.step < 1) throw UsageError("fescore: --step must be >= 1");
   render.overwrite = true;
   render.progress = false;
-  FrontendOptions options;
+  FrontendOptions options = ResolveFrontendOptions(p.GetAll("set"));
   options.num_threads = static_cast<int>(p.GetInt("threads", 1));
   if (p.Has("fast")) options.points.upsample = false;
   options.Check();

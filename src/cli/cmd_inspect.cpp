@@ -14,6 +14,7 @@
 #include "io/image.h"
 #include "io/json.h"
 #include "io/sequence.h"
+#include "pipeline/config.h"
 
 namespace jr::cli {
 namespace {
@@ -137,6 +138,7 @@ int CmdInspect(int argc, char** argv) {
   p.Option("vocab", "FILE", "VLAD vocabulary (default: none, no VLAD descriptors)");
   p.Option("threads", "N", "front-end threads (default 1)");
   p.Flag("fast", "fast SIFT preset (points.upsample = false)");
+  p.Option("set", "k=v", "override a front-end option, e.g. frontend.planes.refine=false", true);
   p.Flag("force", "replace the output folder if it exists");
   if (!p.Parse(argc, argv)) return 0;
   const auto out = p.Get("out");
@@ -147,7 +149,7 @@ int CmdInspect(int argc, char** argv) {
     throw UsageError("--frame " + std::to_string(frame) + " is out of range (the sequence has " +
                      std::to_string(seq.NumFrames()) + " frames)");
   }
-  FrontendOptions options;
+  FrontendOptions options = ResolveFrontendOptions(p.GetAll("set"));
   options.num_threads = static_cast<int>(p.GetInt("threads", 1));
   options.points.upsample = !p.Has("fast");
   options.Check();

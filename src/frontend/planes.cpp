@@ -187,6 +187,31 @@ NormalStat NodeNormal(const Moments& m) {
   return s;
 }
 
+// The block-level fit of a node for AHC with the noise debiasing of NodeNormal (one depth per
+// node): the plane through the node's mean with the normal of C - sigma_Z^2 r r^T; mse is the mean
+// squared distance to that plane. Beyond about 4 m the depth noise along the rays (sigma_Z |r|,
+// 4-5 cm) exceeds a block pair's narrow extent, and the plain fit's smallest axis turns edge-on
+// (the union of two blocks of a far wall got normals 70-90 deg off it); the part test then failed
+// the wall's blocks against that plane and cut the wall into tilted pieces (5 deg at 5-6 m).
+PlaneFit FitNode(const Moments& m) {
+  PlaneFit f;
+  f.centroid = m.Mean();
+  if (!(f.centroid.z() > 0.0)) return Fit(m);
+  const Eigen::Vector3d ray = f.centroid / f.centroid.z();
+  const double sz = DepthSigma(f.centroid.z());
+  const Eigen::Matrix3d cov = m.Covariance();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(cov - sz * sz * ray * ray.transpose());
+  f.normal = es.eigenvectors().col(0).normalized();
+  f.mse = std::max(0.0, f.normal.dot(cov * f.normal));
+  f.d = -f.normal.dot(f.centroid);
+  if (f.d < 0.0) {
+    f.normal = -f.normal;
+    f.d = -f.d;
+  }
+  return f;
+}
+
 // True when the node's normal is within the test's limit of the union's.
 bool NormalAgrees(const NormalStat& part, const NormalStat& uni, const PlaneOptions& o) {
   const double c = std::min(1.0, std::fabs(part.normal.dot(uni.normal)));
@@ -397,7 +422,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       }
       Node& node = nodes[static_cast<size_t>(by * bw + bx)];
       node.m = m;
-      node.fit = Fit(m);
+      node.fit = options.debias_merge ? FitNode(m) : Fit(m);
       if (node.fit.mse > options.BlockMseThreshold(node.fit.centroid.z())) continue;
       if (normal_test) node.ns = NodeNormal(m);
       block_valid[static_cast<size_t>(by * bw + bx)] = 1;
@@ -507,7 +532,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     }
     PlaneFit best_fit;
     NormalStat best_ns;
-    if (best >= 0) best_fit = Fit(best_m);
+    if (best >= 0) best_fit = options.debias_merge ? FitNode(best_m) : Fit(best_m);
     if (best >= 0 && normal_test) best_ns = NodeNormal(best_m);
     if (best >= 0 &&
         ((options.merge_part_test &&

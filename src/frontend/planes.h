@@ -86,6 +86,10 @@ struct PlaneOptions {
   // covariance (a consistent fit under depth noise along the rays; plain total least squares
   // tilts far planes seen at grazing angles by degrees). Turn off for noise-free depth.
   bool debias_noise = true;
+  // AHC's block and union fits with the same noise removal (one depth per node): without it the
+  // fits of small nodes beyond about 4 m turn edge-on and the part test cuts far walls into
+  // tilted pieces (planes.cpp, FitNode).
+  bool debias_merge = true;
   // Fit each plane (refinement pass 2 and the final fit) to its pixels inside its block-level
   // region only; the pixels grown beyond it are inliers but do not move the plane.
   bool fit_block_region_only = true;

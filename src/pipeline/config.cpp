@@ -98,6 +98,7 @@ void Describe(PlaneOptions& o, V& v) {
   v("refine_k_sigma", o.refine_k_sigma);
   v("support_k_sigma", o.support_k_sigma);
   v("debias_noise", o.debias_noise);
+  v("debias_merge", o.debias_merge);
   v("fit_block_region_only", o.fit_block_region_only);
   v("max_rms_k_sigma", o.max_rms_k_sigma);
   v("rms_eps_m", o.rms_eps_m);
@@ -329,6 +330,14 @@ ResolvedConfig ResolvePipelineConfig(const std::string& config_file,
   rc.options.Check();
   rc.json = j;
   return rc;
+}
+
+FrontendOptions ResolveFrontendOptions(const std::vector<std::string>& set_overrides) {
+  for (const std::string& s : set_overrides) {
+    JR_CHECK(s.rfind("frontend.", 0) == 0, "--set ", s,
+             ": only front-end options (frontend.*) apply here");
+  }
+  return ResolvePipelineConfig("", set_overrides).options.frontend;
 }
 
 std::vector<std::string> FastPresetSets() {

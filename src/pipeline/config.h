@@ -30,4 +30,9 @@ ResolvedConfig ResolvePipelineConfig(const std::string& config_file,
 // user's own: SIFT without its upsampled octave, bundle adjustment over the last 10 keyframes.
 std::vector<std::string> FastPresetSets();
 
+// The front-end options of the default pipeline config with `--set` assignments applied, for the
+// front-end-only commands (inspect, fescore). Every key must start with "frontend."; other keys
+// and bad values are jr::Error naming the key. num_threads is left to the caller.
+FrontendOptions ResolveFrontendOptions(const std::vector<std::string>& set_overrides);
+
 }  // namespace jr

@@ -112,6 +112,37 @@ TEST(Planes, FarWallStaysOnePlane) {
   EXPECT_NEAR(r.planes[0].d, 5.5, 0.015);
 }
 
+// An oblique wall 4.3-6.5 m away (its normal 32 deg off the optical axis, as the office's far
+// wall in paper_scene3): beyond about 4 m the depth noise along the rays exceeds a block pair's
+// narrow extent, so plain fits of small AHC nodes turn edge-on and the part test used to cut the
+// wall into pieces tilted by up to 5 deg. With the noise-debiased node fits it stays one plane.
+TEST(Planes, ObliqueFarWallIsNotCutIntoTiltedPieces) {
+  test::SynthScene scene;
+  scene.planes = {{2, 5.0, 2}};
+  scene.world_from_camera = test::CameraRotation(20.0, 25.0);
+  double worst_deg[2] = {0, 0}, min_cover[2] = {1, 1};
+  for (int debias = 0; debias < 2; ++debias) {
+    PlaneOptions o;
+    o.debias_merge = debias == 1;
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      const test::SynthFrame f = test::RenderSynth(scene, true, seed);
+      const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, o);
+      const Evaluation e = Evaluate(r, f, 2000);
+      ASSERT_EQ(e.faces.size(), 1u);
+      min_cover[debias] = std::min(min_cover[debias], e.faces[0].coverage);
+      const test::TruePlane& tp = f.planes.at(e.faces[0].face);
+      for (const PlaneMeasurement& p : r.planes) {
+        if (p.pixel_count < 640 * 480 / 100) continue;
+        worst_deg[debias] = std::max(
+            worst_deg[debias], std::acos(std::min(1.0, p.normal.dot(tp.normal))) * 180 / M_PI);
+      }
+    }
+  }
+  EXPECT_GT(worst_deg[0], 3.0);  // without the node debiasing: tilted pieces
+  EXPECT_LE(worst_deg[1], 1.0);
+  EXPECT_GE(min_cover[1], 0.95);
+}
+
 TEST(Planes, NarrowFarPlanesAreNotTiltedByDepthNoise) {
   // A thin slab 3.8-4.8 m away, off-axis: its front face is a 0.2 m wide strip whose points the
   // ~2 cm depth noise moves along oblique rays. Plain total least squares tilts its normal by ~3
@@ -208,8 +239,11 @@ TEST(Planes, StepBetweenParallelPlanesIsNotMerged) {
 // each node's normal with the union's against the node's normal noise (about 2 deg for a block
 // here) and leaves the ball to the depth segments.
 TEST(Planes, BallIsNotCarvedIntoFacets) {
+  // "off" is the AHC before the normal test and the node debiasing (debias_merge alone already
+  // carves less: 20% of the 0.1 m ball on seed 1 instead of 40%).
   PlaneOptions off;
   off.merge_normal_k_sigma = 0.0;
+  off.debias_merge = false;
   for (const double radius : {0.1, 0.2}) {
     test::SynthScene scene;
     scene.planes = {{2, 2.5, 2}};

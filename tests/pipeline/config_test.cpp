@@ -66,6 +66,17 @@ TEST(PipelineConfig, FastPresetResolvesAndUserSetsWin) {
   EXPECT_EQ(ResolvePipelineConfig("", sets).options.ba.window_keyframes, 0);
 }
 
+// inspect and fescore take --set for the front end only.
+TEST(PipelineConfig, FrontendOptionsFromSetsAcceptOnlyFrontendKeys) {
+  const FrontendOptions o = ResolveFrontendOptions({"frontend.planes.debias_merge=false"});
+  EXPECT_FALSE(o.planes.debias_merge);
+  EXPECT_TRUE(ResolveFrontendOptions({}).planes.debias_merge);
+  EXPECT_NE(ErrorOf([] { ResolveFrontendOptions({"ba.mode=off"}); }).find("ba.mode=off"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { ResolveFrontendOptions({"frontend.planes.nope=1"}); }).find("nope"),
+            std::string::npos);
+}
+
 TEST(PipelineConfig, UnknownKeysWrongTypesAndBadValuesAreErrors) {
   EXPECT_NE(
       ErrorOf([] { ResolvePipelineConfig("", {"detection.no_such_key=1"}); }).find("no_such_key"),
