@@ -78,19 +78,13 @@ PlaneFit Fit(const Moments& m) {
   return f;
 }
 
-// Plane fit with the expected depth-noise scatter removed from the covariance. Depth noise moves
-// points along their viewing rays, not along the plane normal, and grows with Z^2; on a plane seen
-// at a grazing angle the plain total-least-squares normal tilts towards the rays (degrees on far
-// side walls). Subtracting E[noise covariance] = mean(sigma_Z^2 r r^T) gives a consistent
-// estimate. mse stays the plain mean squared distance to the returned plane.
-PlaneFit FitDebiased(const Moments& m, const Eigen::Matrix3d& noise_scatter_upper) {
+// The plane through `centroid` with `normal` (flipped towards the camera); mse is the mean squared
+// distance of the points with covariance `cov` to it.
+PlaneFit PlaneWithNormal(const Eigen::Vector3d& centroid, const Eigen::Vector3d& normal,
+                         const Eigen::Matrix3d& cov) {
   PlaneFit f;
-  f.centroid = m.Mean();
-  const Eigen::Matrix3d cov = m.Covariance();
-  Eigen::Matrix3d noise = noise_scatter_upper.selfadjointView<Eigen::Upper>();
-  noise /= m.n;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov - noise);
-  f.normal = es.eigenvectors().col(0).normalized();
+  f.centroid = centroid;
+  f.normal = normal;
   f.mse = std::max(0.0, f.normal.dot(cov * f.normal));
   f.d = -f.normal.dot(f.centroid);
   if (f.d < 0.0) {
@@ -98,6 +92,19 @@ PlaneFit FitDebiased(const Moments& m, const Eigen::Matrix3d& noise_scatter_uppe
     f.d = -f.d;
   }
   return f;
+}
+
+// Plane fit with the expected depth-noise scatter removed from the covariance. Depth noise moves
+// points along their viewing rays, not along the plane normal, and grows with Z^2; on a plane seen
+// at a grazing angle the plain total-least-squares normal tilts towards the rays (degrees on far
+// side walls). Subtracting E[noise covariance] = mean(sigma_Z^2 r r^T) gives a consistent
+// estimate. mse stays the plain mean squared distance to the returned plane.
+PlaneFit FitDebiased(const Moments& m, const Eigen::Matrix3d& noise_scatter_upper) {
+  const Eigen::Matrix3d cov = m.Covariance();
+  Eigen::Matrix3d noise = noise_scatter_upper.selfadjointView<Eigen::Upper>();
+  noise /= m.n;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov - noise);
+  return PlaneWithNormal(m.Mean(), es.eigenvectors().col(0).normalized(), cov);
 }
 
 // The smallest eigenvalue of a symmetric 3x3 matrix (closed form, Smith 1961): the MSE of the
@@ -194,22 +201,14 @@ NormalStat NodeNormal(const Moments& m) {
 // (the union of two blocks of a far wall got normals 70-90 deg off it); the part test then failed
 // the wall's blocks against that plane and cut the wall into tilted pieces (5 deg at 5-6 m).
 PlaneFit FitNode(const Moments& m) {
-  PlaneFit f;
-  f.centroid = m.Mean();
-  if (!(f.centroid.z() > 0.0)) return Fit(m);
-  const Eigen::Vector3d ray = f.centroid / f.centroid.z();
-  const double sz = DepthSigma(f.centroid.z());
+  const Eigen::Vector3d mean = m.Mean();
+  if (!(mean.z() > 0.0)) return Fit(m);
+  const Eigen::Vector3d ray = mean / mean.z();
+  const double sz = DepthSigma(mean.z());
   const Eigen::Matrix3d cov = m.Covariance();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
   es.computeDirect(cov - sz * sz * ray * ray.transpose());
-  f.normal = es.eigenvectors().col(0).normalized();
-  f.mse = std::max(0.0, f.normal.dot(cov * f.normal));
-  f.d = -f.normal.dot(f.centroid);
-  if (f.d < 0.0) {
-    f.normal = -f.normal;
-    f.d = -f.d;
-  }
-  return f;
+  return PlaneWithNormal(mean, es.eigenvectors().col(0).normalized(), cov);
 }
 
 // True when the node's normal is within the test's limit of the union's.
