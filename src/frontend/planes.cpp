@@ -180,35 +180,37 @@ struct NormalStat {
   double sigma = 0.0;
 };
 
-NormalStat NodeNormal(const Moments& m) {
-  NormalStat s;
-  const Eigen::Vector3d mean = m.Mean();
-  if (!(mean.z() > 0.0)) return s;
-  const Eigen::Vector3d ray = mean / mean.z();
-  const double sz = DepthSigma(mean.z());
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-  es.computeDirect(m.Covariance() - sz * sz * ray * ray.transpose());
-  s.normal = es.eigenvectors().col(0).normalized();
-  const double lambda_mid = std::max(es.eigenvalues()(1), 1e-12);
-  s.sigma = sz * ray.norm() / std::sqrt(m.n * lambda_mid);
-  return s;
-}
-
 // The block-level fit of a node for AHC with the noise debiasing of NodeNormal (one depth per
 // node): the plane through the node's mean with the normal of C - sigma_Z^2 r r^T; mse is the mean
 // squared distance to that plane. Beyond about 4 m the depth noise along the rays (sigma_Z |r|,
 // 4-5 cm) exceeds a block pair's narrow extent, and the plain fit's smallest axis turns edge-on
 // (the union of two blocks of a far wall got normals 70-90 deg off it); the part test then failed
 // the wall's blocks against that plane and cut the wall into tilted pieces (5 deg at 5-6 m).
-PlaneFit FitNode(const Moments& m) {
+// With `ns`, also the node's NormalStat from the same eigen decomposition.
+PlaneFit FitNode(const Moments& m, NormalStat* ns) {
   const Eigen::Vector3d mean = m.Mean();
-  if (!(mean.z() > 0.0)) return Fit(m);
+  if (!(mean.z() > 0.0)) {
+    if (ns) *ns = NormalStat();
+    return Fit(m);
+  }
   const Eigen::Vector3d ray = mean / mean.z();
   const double sz = DepthSigma(mean.z());
   const Eigen::Matrix3d cov = m.Covariance();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
   es.computeDirect(cov - sz * sz * ray * ray.transpose());
-  return PlaneWithNormal(mean, es.eigenvectors().col(0).normalized(), cov);
+  const Eigen::Vector3d normal = es.eigenvectors().col(0).normalized();
+  if (ns) {
+    ns->normal = normal;
+    const double lambda_mid = std::max(es.eigenvalues()(1), 1e-12);
+    ns->sigma = sz * ray.norm() / std::sqrt(m.n * lambda_mid);
+  }
+  return PlaneWithNormal(mean, normal, cov);
+}
+
+NormalStat NodeNormal(const Moments& m) {
+  NormalStat s;
+  FitNode(m, &s);
+  return s;
 }
 
 // True when the node's normal is within the test's limit of the union's.
@@ -421,9 +423,9 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       }
       Node& node = nodes[static_cast<size_t>(by * bw + bx)];
       node.m = m;
-      node.fit = options.debias_merge ? FitNode(m) : Fit(m);
+      node.fit = options.debias_merge ? FitNode(m, normal_test ? &node.ns : nullptr) : Fit(m);
       if (node.fit.mse > options.BlockMseThreshold(node.fit.centroid.z())) continue;
-      if (normal_test) node.ns = NodeNormal(m);
+      if (normal_test && !options.debias_merge) node.ns = NodeNormal(m);
       block_valid[static_cast<size_t>(by * bw + bx)] = 1;
     }
   }
@@ -531,8 +533,11 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     }
     PlaneFit best_fit;
     NormalStat best_ns;
-    if (best >= 0) best_fit = options.debias_merge ? FitNode(best_m) : Fit(best_m);
-    if (best >= 0 && normal_test) best_ns = NodeNormal(best_m);
+    if (best >= 0) {
+      best_fit =
+          options.debias_merge ? FitNode(best_m, normal_test ? &best_ns : nullptr) : Fit(best_m);
+      if (normal_test && !options.debias_merge) best_ns = NodeNormal(best_m);
+    }
     if (best >= 0 &&
         ((options.merge_part_test &&
           (!FitsPart(best_fit, nodes[static_cast<size_t>(a)].m, options) ||
