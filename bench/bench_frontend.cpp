@@ -97,6 +97,18 @@ void BM_PlanesNoNormalTest(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanesNoNormalTest)->Unit(benchmark::kMillisecond);
 
+// The same frame with AHC's plain node fits (planes.debias_merge = false): the cost of the
+// noise-debiased node fits (the merge phase's counter).
+void BM_PlanesPlainNodeFits(benchmark::State& state) {
+  PlaneOptions o;
+  o.debias_merge = false;
+  PlaneWorkspace ws;
+  double merge = 0;
+  for (auto _ : state) merge += ExtractPlanes(Depth(), Intr(), o, &ws).merge_ms;
+  state.counters["merge_ms"] = merge / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_PlanesPlainNodeFits)->Unit(benchmark::kMillisecond);
+
 void BM_DepthSegments(benchmark::State& state) {
   const PlaneResult planes = ExtractPlanes(Depth(), Intr(), PlaneOptions());
   size_t n = 0;
