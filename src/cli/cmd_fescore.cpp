@@ -92,9 +92,8 @@ int CmdFescore(int argc, char** argv) {
   if (render.step < 1) throw UsageError("fescore: --step must be >= 1");
   render.overwrite = true;
   render.progress = false;
-  FrontendOptions options = ResolveFrontendOptions(p.GetAll("set"));
+  FrontendOptions options = ResolveFrontendOptions(p.GetAll("set"), p.Has("fast"));
   options.num_threads = static_cast<int>(p.GetInt("threads", 1));
-  if (p.Has("fast")) options.points.upsample = false;
   options.Check();
   Vocabulary vocab;
   if (p.Has("vocab")) vocab = LoadVocabulary(*p.Get("vocab"));

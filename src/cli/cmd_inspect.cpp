@@ -149,9 +149,8 @@ int CmdInspect(int argc, char** argv) {
     throw UsageError("--frame " + std::to_string(frame) + " is out of range (the sequence has " +
                      std::to_string(seq.NumFrames()) + " frames)");
   }
-  FrontendOptions options = ResolveFrontendOptions(p.GetAll("set"));
+  FrontendOptions options = ResolveFrontendOptions(p.GetAll("set"), p.Has("fast"));
   options.num_threads = static_cast<int>(p.GetInt("threads", 1));
-  options.points.upsample = !p.Has("fast");
   options.Check();
   Vocabulary vocab;
   const bool has_vocab = p.Has("vocab");

@@ -385,6 +385,12 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   const int bs = options.block_size;
   const double bend_k = options.block_bend_k_sigma;
   const bool normal_test = options.merge_normal_k_sigma > 0.0;
+  // A node's fit for AHC (debiased or plain) and, when the normal test is on, its NormalStat.
+  auto fit_node = [&](const Moments& m, NormalStat* ns) {
+    if (options.debias_merge) return FitNode(m, normal_test ? ns : nullptr);
+    if (normal_test) *ns = NodeNormal(m);
+    return Fit(m);
+  };
   const int bw = w / bs, bh = h / bs;  // a partial last row/column of blocks is left to phase 3
   result.num_blocks = bw * bh;
   std::vector<Node> nodes(static_cast<size_t>(bw * bh));
@@ -423,9 +429,8 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       }
       Node& node = nodes[static_cast<size_t>(by * bw + bx)];
       node.m = m;
-      node.fit = options.debias_merge ? FitNode(m, normal_test ? &node.ns : nullptr) : Fit(m);
+      node.fit = fit_node(m, &node.ns);
       if (node.fit.mse > options.BlockMseThreshold(node.fit.centroid.z())) continue;
-      if (normal_test && !options.debias_merge) node.ns = NodeNormal(m);
       block_valid[static_cast<size_t>(by * bw + bx)] = 1;
     }
   }
@@ -533,11 +538,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     }
     PlaneFit best_fit;
     NormalStat best_ns;
-    if (best >= 0) {
-      best_fit =
-          options.debias_merge ? FitNode(best_m, normal_test ? &best_ns : nullptr) : Fit(best_m);
-      if (normal_test && !options.debias_merge) best_ns = NodeNormal(best_m);
-    }
+    if (best >= 0) best_fit = fit_node(best_m, &best_ns);
     if (best >= 0 &&
         ((options.merge_part_test &&
           (!FitsPart(best_fit, nodes[static_cast<size_t>(a)].m, options) ||

@@ -332,12 +332,19 @@ ResolvedConfig ResolvePipelineConfig(const std::string& config_file,
   return rc;
 }
 
-FrontendOptions ResolveFrontendOptions(const std::vector<std::string>& set_overrides) {
+FrontendOptions ResolveFrontendOptions(const std::vector<std::string>& set_overrides, bool fast) {
+  std::vector<std::string> sets;
+  if (fast) {
+    for (const std::string& s : FastPresetSets()) {
+      if (s.rfind("frontend.", 0) == 0) sets.push_back(s);
+    }
+  }
   for (const std::string& s : set_overrides) {
     JR_CHECK(s.rfind("frontend.", 0) == 0, "--set ", s,
              ": only front-end options (frontend.*) apply here");
+    sets.push_back(s);
   }
-  return ResolvePipelineConfig("", set_overrides).options.frontend;
+  return ResolvePipelineConfig("", sets).options.frontend;
 }
 
 std::vector<std::string> FastPresetSets() {

@@ -32,7 +32,9 @@ std::vector<std::string> FastPresetSets();
 
 // The front-end options of the default pipeline config with `--set` assignments applied, for the
 // front-end-only commands (inspect, fescore). Every key must start with "frontend."; other keys
-// and bad values are jr::Error naming the key. num_threads is left to the caller.
-FrontendOptions ResolveFrontendOptions(const std::vector<std::string>& set_overrides);
+// and bad values are jr::Error naming the key. `fast`: the front-end part of FastPresetSets()
+// first. num_threads is left to the caller.
+FrontendOptions ResolveFrontendOptions(const std::vector<std::string>& set_overrides,
+                                       bool fast = false);
 
 }  // namespace jr
