@@ -43,6 +43,12 @@ struct Moments {
     return *this;
   }
   Eigen::Vector3d Mean() const { return Eigen::Vector3d(sx, sy, sz) / n; }
+  // Sum over the points of (q . p)^2 and of q . p, for the products `pp` of a unit vector p
+  // (see Products): the two parts of p^T C p = Quad / n - (Lin / n)^2 without forming C.
+  double Quad(const double pp[6]) const {
+    return sxx * pp[0] + syy * pp[1] + szz * pp[2] + sxy * pp[3] + sxz * pp[4] + syz * pp[5];
+  }
+  double Lin(const Eigen::Vector3d& p) const { return sx * p.x() + sy * p.y() + sz * p.z(); }
   Eigen::Matrix3d Covariance() const {
     const Eigen::Vector3d m = Mean();
     Eigen::Matrix3d c;
@@ -55,6 +61,16 @@ struct Moments {
     return c;
   }
 };
+
+// The products of a vector's coordinates that Moments::Quad weighs the second moments with.
+void Products(const Eigen::Vector3d& p, double pp[6]) {
+  pp[0] = p.x() * p.x();
+  pp[1] = p.y() * p.y();
+  pp[2] = p.z() * p.z();
+  pp[3] = 2.0 * p.x() * p.y();
+  pp[4] = 2.0 * p.x() * p.z();
+  pp[5] = 2.0 * p.y() * p.z();
+}
 
 struct PlaneFit {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
@@ -258,11 +274,6 @@ void Relink(std::vector<int>& nbrs, int a, int b, int c) {
     nbrs[out++] = x;
   }
   nbrs.resize(out);
-}
-
-void Dedupe(std::vector<int>& v) {
-  std::sort(v.begin(), v.end());
-  v.erase(std::unique(v.begin(), v.end()), v.end());
 }
 
 // Per plane label: moments of its pixels' points (`all`, may be null) and, over the pixels inside
@@ -505,7 +516,8 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   const double cos_merge = std::cos(options.max_merge_angle_deg * M_PI / 180.0);
   std::vector<int> parent(nodes.size());
   std::iota(parent.begin(), parent.end(), 0);
-  std::vector<int> final_nodes;  // nodes that became planes (block-level)
+  std::vector<int> final_nodes;                 // nodes that became planes (block-level)
+  std::vector<int> seen(nodes.capacity(), -1);  // per node: the last merge that listed it
   while (!heap.empty()) {
     const HeapEntry top = heap.top();
     heap.pop();
@@ -514,24 +526,34 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     // Candidate ranking by n^T C n with either node's normal: an upper bound on the merged
     // MSE (the smallest eigenvalue of C) that is tight for neighbours on the same plane and
     // ~30x cheaper than the eigenvalue; the winner is then tested with its exact MSE.
+    // n^T C n of the union comes from the two nodes' moment sums (Moments::Quad / Lin) without
+    // forming the union's covariance: this scan visits every neighbour of the popped node, and a
+    // large plane's node is popped after each block it absorbs (210k visits on the room frame).
     int best = -1;
-    Moments best_m;
     double best_score = 1e300;
-    const Eigen::Vector3d na_normal = nodes[static_cast<size_t>(a)].fit.normal;
-    for (const int b : nodes[static_cast<size_t>(a)].nbrs) {
+    const Node& node_a = nodes[static_cast<size_t>(a)];
+    const Eigen::Vector3d na_normal = node_a.fit.normal;
+    double pa[6], pb[6];
+    Products(na_normal, pa);
+    const double quad_aa = node_a.m.Quad(pa), lin_aa = node_a.m.Lin(na_normal);
+    for (const int b : node_a.nbrs) {
       const Node& nb = nodes[static_cast<size_t>(b)];
-      if (std::fabs(nb.fit.normal.dot(na_normal)) < cos_merge) continue;
-      Moments m = nodes[static_cast<size_t>(a)].m;
-      m += nb.m;
-      const Eigen::Matrix3d cov = m.Covariance();
-      const double score =
-          std::min(na_normal.dot(cov * na_normal), nb.fit.normal.dot(cov * nb.fit.normal));
+      const Eigen::Vector3d& nb_normal = nb.fit.normal;
+      if (std::fabs(nb_normal.dot(na_normal)) < cos_merge) continue;
+      const double inv_n = 1.0 / (node_a.m.n + nb.m.n);
+      const double la = (lin_aa + nb.m.Lin(na_normal)) * inv_n;
+      const double score_a = (quad_aa + nb.m.Quad(pa)) * inv_n - la * la;
+      Products(nb_normal, pb);
+      const double lb = (node_a.m.Lin(nb_normal) + nb.m.Lin(nb_normal)) * inv_n;
+      const double score_b = (node_a.m.Quad(pb) + nb.m.Quad(pb)) * inv_n - lb * lb;
+      const double score = std::min(score_a, score_b);
       if (score < best_score || (score == best_score && b < best)) {
         best = b;
-        best_m = m;
         best_score = score;
       }
     }
+    Moments best_m = node_a.m;
+    if (best >= 0) best_m += nodes[static_cast<size_t>(best)].m;
     if (best >= 0 &&
         SmallestEigenvalue(best_m.Covariance()) > options.MseThreshold(best_m.sz / best_m.n)) {
       best = -1;
@@ -573,13 +595,16 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     merged.m = best_m;
     merged.fit = best_fit;
     merged.ns = best_ns;
-    merged.nbrs = nodes[static_cast<size_t>(a)].nbrs;
-    merged.nbrs.insert(merged.nbrs.end(), nodes[static_cast<size_t>(best)].nbrs.begin(),
-                       nodes[static_cast<size_t>(best)].nbrs.end());
-    merged.nbrs.erase(std::remove_if(merged.nbrs.begin(), merged.nbrs.end(),
-                                     [&](int x) { return x == a || x == best; }),
-                      merged.nbrs.end());
-    Dedupe(merged.nbrs);
+    // The union of the two neighbour lists without a and b, each node once (stamped with c; the
+    // order does not matter: the candidate scan breaks ties by id).
+    seen[static_cast<size_t>(a)] = seen[static_cast<size_t>(best)] = c;
+    for (const int src : {a, best}) {
+      for (const int x : nodes[static_cast<size_t>(src)].nbrs) {
+        if (seen[static_cast<size_t>(x)] == c) continue;
+        seen[static_cast<size_t>(x)] = c;
+        merged.nbrs.push_back(x);
+      }
+    }
     for (const int x : merged.nbrs) Relink(nodes[static_cast<size_t>(x)].nbrs, a, best, c);
     nodes[static_cast<size_t>(a)].alive = false;
     nodes[static_cast<size_t>(best)].alive = false;
@@ -706,9 +731,9 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       }
       near_start[static_cast<size_t>(bw * bh)] = static_cast<int>(near_planes.size());
     }
-    auto may_grow = [&](int k, int j) {
+    auto may_grow = [&](int k, int u, int v) {  // may plane k grow into pixel (u, v)?
       if (reach < 0) return true;
-      const int bx = std::min((j % w) / bs, bw - 1), by = std::min((j / w) / bs, bh - 1);
+      const int bx = std::min(u / bs, bw - 1), by = std::min(v / bs, bh - 1);
       const size_t b = static_cast<size_t>(by * bw + bx);
       for (int t = near_start[b]; t < near_start[b + 1]; ++t) {
         if (near_planes[static_cast<size_t>(t)] == k) return true;
@@ -719,10 +744,8 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     best.assign(static_cast<size_t>(w) * h, 1e30f);
     std::vector<int>& queue = ws.queue;
     const float k_sigma0 = static_cast<float>(options.refine_k_sigma);
-    auto distance = [&](const PlaneFit& f, size_t i) {
-      const int u = static_cast<int>(i % static_cast<size_t>(w)),
-                v = static_cast<int>(i / static_cast<size_t>(w));
-      const float z = zbuf[i];
+    auto distance = [&](const PlaneFit& f, int u, int v) {
+      const float z = zbuf[static_cast<size_t>(v) * w + u];
       return std::fabs(static_cast<float>(f.normal.x()) * ray_x[static_cast<size_t>(u)] * z +
                        static_cast<float>(f.normal.y()) * ray_y[static_cast<size_t>(v)] * z +
                        static_cast<float>(f.normal.z()) * z + static_cast<float>(f.d));
@@ -741,15 +764,18 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         }
       }
       queue.clear();
-      for (size_t i = 0; i < labels.size(); ++i) {
-        if (labels[i] < 0) continue;
-        const float dist = distance(fits[static_cast<size_t>(labels[i])], i);
-        if (dist > k_sigma * static_cast<float>(DepthSigma(zbuf[i]))) {
-          labels[i] = -1;
-          best[i] = 1e30f;
-          continue;
+      for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u) {
+          const size_t i = static_cast<size_t>(v) * w + u;
+          if (labels[i] < 0) continue;
+          const float dist = distance(fits[static_cast<size_t>(labels[i])], u, v);
+          if (dist > k_sigma * static_cast<float>(DepthSigma(zbuf[i]))) {
+            labels[i] = -1;
+            best[i] = 1e30f;
+            continue;
+          }
+          best[i] = dist;
         }
-        best[i] = dist;
       }
       for (int v = 0; v < h; ++v) {
         for (int u = 0; u < w; ++u) {
@@ -770,13 +796,15 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         const int u = i % w, v = i / w;
         const int nb[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1,
                            v + 1 < h ? i + w : -1};
-        for (const int j : nb) {
+        const int nu[4] = {u - 1, u + 1, u, u}, nv[4] = {v, v, v - 1, v + 1};
+        for (int t = 0; t < 4; ++t) {
+          const int j = nb[t];
           if (j < 0) continue;
           const size_t sj = static_cast<size_t>(j);
           if (labels[sj] == k) continue;
           const float zj = zbuf[sj];
-          if (zj <= 0.f || discontinuous(zi, zj) || !may_grow(k, j)) continue;
-          const float dist = distance(f, sj);
+          if (zj <= 0.f || discontinuous(zi, zj) || !may_grow(k, nu[t], nv[t])) continue;
+          const float dist = distance(f, nu[t], nv[t]);
           if (dist > k_sigma * static_cast<float>(DepthSigma(zj)) || dist >= best[sj]) continue;
           best[sj] = dist;
           labels[sj] = k;
