@@ -358,6 +358,8 @@ void PlaneOptions::Check() const {
            refine_reach_blocks);
   JR_CHECK(support_k_sigma >= 0.0, "planes.support_k_sigma must be >= 0, got ", support_k_sigma);
   JR_CHECK(refine_k_sigma > 0.0, "planes.refine_k_sigma must be > 0, got ", refine_k_sigma);
+  JR_CHECK(noise_along_normal_min > 0.0 && noise_along_normal_min <= 1.0,
+           "planes.noise_along_normal_min must be in (0, 1], got ", noise_along_normal_min);
 }
 
 PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
@@ -631,6 +633,18 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
 
   // ---- Phase 3: pixel-level refinement.
   timer.Reset();
+  // Depth noise dz moves a pixel's point by dz r (r = (rx, ry, 1)), so its distance to a plane
+  // with normal n by dz n.r: the distance noise is sigma_Z |n.r| (= sigma_Z |d| / Z on the plane).
+  // A floor seen from 1.2 m at 4 m has |n.r| = 0.3: a band of 3 sigma_Z (7 cm) took the lower 8 cm
+  // of a box standing on it. With {refine,support}_noise_along_normal the refinement's growth or
+  // the band uses clamp(|n.r|, noise_along_normal_min, 1) sigma_Z; off: sigma_Z.
+  const float min_factor = static_cast<float>(options.noise_along_normal_min);
+  auto noise_factor = [&](float nx, float ny, float nz, int u, int v, bool on) {
+    if (!on) return 1.f;
+    return std::clamp(
+        std::fabs(nx * ray_x[static_cast<size_t>(u)] + ny * ray_y[static_cast<size_t>(v)] + nz),
+        min_factor, 1.f);
+  };
   const int num_planes = static_cast<int>(final_nodes.size());
   std::vector<PlaneFit> fits(static_cast<size_t>(num_planes));
   for (int k = 0; k < num_planes; ++k) {
@@ -744,6 +758,12 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     best.assign(static_cast<size_t>(w) * h, 1e30f);
     std::vector<int>& queue = ws.queue;
     const float k_sigma0 = static_cast<float>(options.refine_k_sigma);
+    // The pixel's distance-to-plane threshold in units of k sigma_Z (see noise_factor).
+    auto sigma_scale = [&](const PlaneFit& f, int u, int v) {
+      return noise_factor(static_cast<float>(f.normal.x()), static_cast<float>(f.normal.y()),
+                          static_cast<float>(f.normal.z()), u, v,
+                          options.refine_noise_along_normal);
+    };
     auto distance = [&](const PlaneFit& f, int u, int v) {
       const float z = zbuf[static_cast<size_t>(v) * w + u];
       return std::fabs(static_cast<float>(f.normal.x()) * ray_x[static_cast<size_t>(u)] * z +
@@ -805,7 +825,12 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
           const float zj = zbuf[sj];
           if (zj <= 0.f || discontinuous(zi, zj) || !may_grow(k, nu[t], nv[t])) continue;
           const float dist = distance(f, nu[t], nv[t]);
-          if (dist > k_sigma * static_cast<float>(DepthSigma(zj)) || dist >= best[sj]) continue;
+          // Into a free pixel within the distance noise; from another plane within sigma_Z
+          // when closer (a narrow grazing face takes back its rows from a front face's block).
+          const float scale = labels[sj] < 0 ? sigma_scale(f, nu[t], nv[t]) : 1.f;
+          if (dist > k_sigma * static_cast<float>(DepthSigma(zj)) * scale || dist >= best[sj]) {
+            continue;
+          }
           best[sj] = dist;
           labels[sj] = k;
           queue.push_back(j);
@@ -910,7 +935,10 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         const int uj = j % w, vj = j / w;
         const float dist = std::fabs(nx * ray_x[static_cast<size_t>(uj)] * zj +
                                      ny * ray_y[static_cast<size_t>(vj)] * zj + nz * zj + pd);
-        if (dist > ks * static_cast<float>(DepthSigma(zj))) continue;
+        if (dist > ks * static_cast<float>(DepthSigma(zj)) *
+                       noise_factor(nx, ny, nz, uj, vj, options.support_noise_along_normal)) {
+          continue;
+        }
         labels[static_cast<size_t>(j)] = labels[static_cast<size_t>(i)];
         result.support_pixels.push_back(j);
         queue.push_back(j);

@@ -77,6 +77,17 @@ struct PlaneOptions {
   // PlaneResult::support_pixels: the unlabelled pixels connected to a plane (no depth
   // discontinuity) through pixels within support_k_sigma sigma_Z of its final plane. 0: off.
   double support_k_sigma = 3.0;  // >= 0
+  // Growth (refine_...) and band (support_...) thresholds in units of the distance noise
+  // sigma_Z clamp(|n.r|, noise_along_normal_min, 1) instead of sigma_Z (n: the plane's normal,
+  // r = (rx, ry, 1): a point moves by dz r when its depth does; |n.r| = |d| / Z on the plane, small
+  // on floors and walls seen at grazing angles). The refinement's release of labelled pixels keeps
+  // sigma_Z: with the tighter limit there, a grazing wall's refit followed its own tilt
+  // (two_objects side wall 0.15 -> 0.29 deg, 3 -> 15 mm at the origin). Off by default: with both
+  // on, the office's small far box keeps its base (front-end coverage 0.632 -> 0.827), but on run
+  // seed 5 of two_objects the can's map is lost where it leaves the static can (docs/frontend.md).
+  bool refine_noise_along_normal = false;
+  bool support_noise_along_normal = false;
+  double noise_along_normal_min = 0.25;  // (0, 1]
 
   // Final check on each refined plane: its MSE must not exceed max_rms_k_sigma^2 times the mean
   // sigma_Z^2 of its pixels plus rms_eps_m^2. The merge threshold's eps lets gently curved

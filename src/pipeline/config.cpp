@@ -97,6 +97,9 @@ void Describe(PlaneOptions& o, V& v) {
   v("refine_reach_blocks", o.refine_reach_blocks);
   v("refine_k_sigma", o.refine_k_sigma);
   v("support_k_sigma", o.support_k_sigma);
+  v("refine_noise_along_normal", o.refine_noise_along_normal);
+  v("support_noise_along_normal", o.support_noise_along_normal);
+  v("noise_along_normal_min", o.noise_along_normal_min);
   v("debias_noise", o.debias_noise);
   v("debias_merge", o.debias_merge);
   v("fit_block_region_only", o.fit_block_region_only);

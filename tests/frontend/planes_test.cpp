@@ -278,6 +278,63 @@ TEST(Planes, BallIsNotCarvedIntoFacets) {
   }
 }
 
+// A 20 cm box (too small to be a plane) standing on the floor 4 m away, seen from 1.2 m above: the
+// floor's points have distance noise sigma_Z |n.r| (about 0.3 sigma_Z there), so a band of 3
+// sigma_Z around it (7 cm) takes the box's lower third. With the thresholds in units of the
+// distance noise the box keeps it for the depth segments, and the floor stays one plane.
+TEST(Planes, BoxOnFarFloorIsNotTakenByTheFloorsNoiseBand) {
+  test::SynthScene scene;
+  scene.world_from_camera = test::CameraRotation(12.0, 0.0);
+  scene.planes = {{1, 1.2, 1}, {2, 7.0, 2}};
+  scene.boxes = {{Eigen::Vector3d(-0.1, 1.0, 3.9), Eigen::Vector3d(0.1, 1.2, 4.1), 3}};
+  PlaneOptions along;  // thresholds in units of the distance noise
+  along.refine_noise_along_normal = true;
+  along.support_noise_along_normal = true;
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    SCOPED_TRACE(testing::Message() << "seed " << seed);
+    const test::SynthFrame f = test::RenderSynth(scene, true, seed);
+    double free_share[2] = {0, 0};  // share of the box's pixels on no plane and in no band
+    for (int on = 0; on < 2; ++on) {
+      const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, on ? along : PlaneOptions());
+      std::vector<char> band(static_cast<size_t>(f.face.total()), 0);
+      for (const int i : r.support_pixels) band[static_cast<size_t>(i)] = 1;
+      // Planes whose pixels are mostly the box's own (its front face) do not take it away.
+      std::vector<int> box_px(r.planes.size(), 0);
+      for (int v = 0; v < f.face.rows; ++v) {
+        for (int u = 0; u < f.face.cols; ++u) {
+          const int k = r.labels.at<int>(v, u);
+          if (k >= 0 && f.instance.at<int>(v, u) == 3) ++box_px[static_cast<size_t>(k)];
+        }
+      }
+      int box = 0, free = 0;
+      for (int v = 0; v < f.face.rows; ++v) {
+        for (int u = 0; u < f.face.cols; ++u) {
+          if (f.instance.at<int>(v, u) != 3) continue;
+          ++box;
+          const int k = r.labels.at<int>(v, u);
+          if (k >= 0) {
+            free +=
+                2 * box_px[static_cast<size_t>(k)] > r.planes[static_cast<size_t>(k)].pixel_count;
+          } else {
+            free += !band[static_cast<size_t>(v * f.face.cols + u)];
+          }
+        }
+      }
+      ASSERT_GT(box, 400);
+      free_share[on] = static_cast<double>(free) / box;
+      const Evaluation e = Evaluate(r, f, 640 * 480 / 100);
+      for (const PlaneCheck& c : e.faces) {
+        if (c.face != 10) continue;  // the floor
+        ASSERT_GE(c.detected, 0);
+        EXPECT_LE(c.angle_deg, 1.0);
+        EXPECT_GE(c.coverage, 0.95) << "option " << on;
+      }
+    }
+    EXPECT_LE(free_share[0], 0.8);   // measured 0.71-0.73 on seeds 1-8: the band takes the base
+    EXPECT_GE(free_share[1], 0.88);  // measured 0.91-0.92
+  }
+}
+
 TEST(Planes, Deterministic) {
   const test::SynthScene scene = test::RoomScene(true);
   const test::SynthFrame f = test::RenderSynth(scene, true, 11);
@@ -343,6 +400,16 @@ TEST(Planes, OptionsCheckNamesField) {
   o = PlaneOptions();
   o.refine_k_sigma = 0;
   EXPECT_THROW(o.Check(), Error);
+  for (const double bad : {0.0, 1.5}) {
+    o = PlaneOptions();
+    o.noise_along_normal_min = bad;
+    try {
+      o.Check();
+      FAIL() << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("planes.noise_along_normal_min"), std::string::npos);
+    }
+  }
 }
 
 }  // namespace
