@@ -344,25 +344,24 @@ namespace {
 //   - mixed segments (min_mixed_claims): a segment holding both an object's inliers and static
 //     inliers is decided point by point against this frame's object inliers
 //     (SplitMixedSegment).
-// `adjacency` caches SegmentAdjacency for the detection that follows.
+// `static_inlier`: the static registration's point inliers (measurement indices), and
+// `inliers_of_segment` their count per segment. `adjacency` caches SegmentAdjacency for the
+// detection that follows.
 void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
-                        const RegistrationResult& static_reg,
+                        const std::unordered_set<int>& static_inlier,
+                        const std::vector<int>& inliers_of_segment,
                         const std::vector<ObjectRegistration>& oregs, const std::vector<Map>& maps,
                         const DetectionOptions& d,
                         std::optional<std::map<std::pair<int, int>, int>>* adjacency,
                         Classification* cls) {
-  std::unordered_set<int> static_inlier;
-  for (const auto& m : static_reg.point_inliers) static_inlier.insert(m.measurement);
-  std::vector<int> seg_map(f.segments.size(), -1), inliers_of_segment(f.segments.size(), 0);
+  std::vector<int> seg_map(f.segments.size(), -1);
   bool any_object = false;
   for (size_t i = 0; i < f.points.size(); ++i) {
     const int sg = f.points[i].segment;
-    if (sg < 0) continue;
-    if (cls->point_map[i] > 0) {
+    if (sg >= 0 && cls->point_map[i] > 0) {
       seg_map[static_cast<size_t>(sg)] = cls->point_map[i];
       any_object = true;
     }
-    if (static_inlier.count(static_cast<int>(i))) ++inliers_of_segment[static_cast<size_t>(sg)];
   }
   if (!any_object) return;
   std::map<int, double> object_pixels;  // per object map: pixels of its claimed segments
@@ -414,19 +413,26 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     assign(seg, seg_map[sg]);
   }
   if (d.min_mixed_claims > 0) {
+    struct ObjectInliers {
+      std::unordered_set<int> ids;          // measurement indices of map m's point inliers
+      std::vector<Eigen::Vector3d> points;  // their 3D points in the camera
+    };
+    std::map<int, ObjectInliers>
+        object_inliers;  // per object map, built at its first mixed segment
     for (size_t sg = 0; sg < f.segments.size(); ++sg) {
       const int m = seg_map[sg];
       if (m <= 0 || inliers_of_segment[sg] <= d.max_adjacent_static_inliers) continue;
       if (!extent.count(m)) continue;  // not localised in this frame
-      std::unordered_set<int> object_inlier;
-      std::vector<Eigen::Vector3d> inlier_points;
-      for (const MeasurementLandmark& ml : oregs[static_cast<size_t>(m)].point_inliers) {
-        object_inlier.insert(ml.measurement);
-        const PointMeasurement& pm = f.points[static_cast<size_t>(ml.measurement)];
-        if (pm.has_depth) inlier_points.push_back(pm.p_in_camera);
+      auto [it, fresh] = object_inliers.try_emplace(m);
+      if (fresh) {
+        for (const MeasurementLandmark& ml : oregs[static_cast<size_t>(m)].point_inliers) {
+          it->second.ids.insert(ml.measurement);
+          const PointMeasurement& pm = f.points[static_cast<size_t>(ml.measurement)];
+          if (pm.has_depth) it->second.points.push_back(pm.p_in_camera);
+        }
       }
-      SplitMixedSegment(f, f.segments[sg], m, static_inlier, object_inlier, in_camera[m],
-                        inlier_points, d.mixed_inlier_radius_m, d.min_mixed_claims, cls);
+      SplitMixedSegment(f, f.segments[sg], m, static_inlier, it->second.ids, in_camera[m],
+                        it->second.points, d.mixed_inlier_radius_m, d.min_mixed_claims, cls);
     }
   }
   if (!*adjacency) *adjacency = SegmentAdjacency(f.segment_labels, depth);
@@ -869,9 +875,19 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
       }
     }
   }
+  // The static registration's point inliers, and their count per segment (the claim extension
+  // and the detection both use them).
+  std::unordered_set<int> static_inlier;
+  for (const auto& m : sreg.reg.point_inliers) static_inlier.insert(m.measurement);
+  std::vector<int> static_inliers_of_segment(f.segments.size(), 0);
+  for (const int i : static_inlier) {
+    const int sg = f.points[static_cast<size_t>(i)].segment;
+    if (sg >= 0) ++static_inliers_of_segment[static_cast<size_t>(sg)];
+  }
   std::optional<std::map<std::pair<int, int>, int>> adjacency;  // computed when first needed
   if (static_ok && o.detection.grow_to_adjacent && !f.segment_labels.empty()) {
-    ExtendObjectClaims(f, depth, sreg.reg, oregs, maps_, o.detection, &adjacency, &cls);
+    ExtendObjectClaims(f, depth, static_inlier, static_inliers_of_segment, oregs, maps_,
+                       o.detection, &adjacency, &cls);
   }
   ms["classification"] = t_cls.ElapsedMs();
 
@@ -884,8 +900,6 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
     for (const DescriptorMatch& m : sreg.matches) {
       static_match[m.query] = sreg.set.points[static_cast<size_t>(m.train)].id;
     }
-    std::unordered_set<int> static_inlier;
-    for (const auto& m : sreg.reg.point_inliers) static_inlier.insert(m.measurement);
     std::unordered_map<LandmarkId, Eigen::Vector3d> lm_pos;
     for (const PointLandmark& p : sreg.set.points) lm_pos[p.id] = p.p_in_map;
 
@@ -1038,12 +1052,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
           group_pixels[group_of_segment[sg]] += f.segments[sg].pixel_count;
       }
       if (d.grow_to_adjacent && !f.segment_labels.empty()) {
-        std::vector<int> inliers_of_segment(f.segments.size(), 0);
         std::vector<bool> claimed_segment(f.segments.size(), false);
-        for (int i : static_inlier) {
-          const int sg = f.points[static_cast<size_t>(i)].segment;
-          if (sg >= 0) ++inliers_of_segment[static_cast<size_t>(sg)];
-        }
         for (size_t i = 0; i < f.points.size(); ++i) {
           if (cls.point_map[i] > 0 && f.points[i].segment >= 0) {
             claimed_segment[static_cast<size_t>(f.points[i].segment)] = true;
@@ -1051,7 +1060,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
         }
         if (!adjacency) adjacency = SegmentAdjacency(f.segment_labels, depth);
         GrowOverAdjacency(
-            *adjacency, f.segments, inliers_of_segment, d, &group_of_segment, &group_pixels,
+            *adjacency, f.segments, static_inliers_of_segment, d, &group_of_segment, &group_pixels,
             [&](int sg, int) { return !claimed_segment[static_cast<size_t>(sg)]; },
             [](int, int) {});
       }
