@@ -293,7 +293,7 @@ TEST(Planes, BoxOnFarFloorIsNotTakenByTheFloorsNoiseBand) {
   for (uint64_t seed = 1; seed <= 3; ++seed) {
     SCOPED_TRACE(testing::Message() << "seed " << seed);
     const test::SynthFrame f = test::RenderSynth(scene, true, seed);
-    double free_share[2] = {0, 0};  // share of the box's pixels on no plane and in no band
+    double free_share[2] = {0, 0};  // share of the box's pixels on no foreign plane, in no band
     for (int on = 0; on < 2; ++on) {
       const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, on ? along : PlaneOptions());
       std::vector<char> band(static_cast<size_t>(f.face.total()), 0);
@@ -323,12 +323,15 @@ TEST(Planes, BoxOnFarFloorIsNotTakenByTheFloorsNoiseBand) {
       ASSERT_GT(box, 400);
       free_share[on] = static_cast<double>(free) / box;
       const Evaluation e = Evaluate(r, f, 640 * 480 / 100);
+      int floor_checks = 0;
       for (const PlaneCheck& c : e.faces) {
         if (c.face != 10) continue;  // the floor
+        ++floor_checks;
         ASSERT_GE(c.detected, 0);
         EXPECT_LE(c.angle_deg, 1.0);
         EXPECT_GE(c.coverage, 0.95) << "option " << on;
       }
+      EXPECT_EQ(floor_checks, 1) << "the floor is not among the scored faces";
     }
     EXPECT_LE(free_share[0], 0.8);   // measured 0.71-0.73 on seeds 1-8: the band takes the base
     EXPECT_GE(free_share[1], 0.88);  // measured 0.91-0.92
