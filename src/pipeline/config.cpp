@@ -208,6 +208,7 @@ void Describe(SegmentRegistrationOptions& o, V& v) {
   v("predicted_planes", o.predicted_planes);
   v("final_ransac", o.final_ransac);
   v("agreement_ratio", o.agreement_ratio);
+  v("union_of_top_k", o.union_of_top_k);
 }
 template <class V>
 void Describe(PlaneHypothesisOptions& o, V& v) {

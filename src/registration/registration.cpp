@@ -214,20 +214,15 @@ SegmentRegistrationResult RegisterSegments(const FrameFeatures& frame, const Int
     cv::Mat seg_desc(static_cast<int>(fs.points.size()), frame.descriptors.cols, CV_32F);
     for (size_t i = 0; i < fs.points.size(); ++i)
       frame.descriptors.row(fs.points[i]).copyTo(seg_desc.row(static_cast<int>(i)));
-    for (size_t r = 0; r < k_used; ++r) {
+    // One attempt: the segment's points against the point landmarks in `lm_rows` and its plane
+    // against the plane landmarks in `plane_rows` (rows of `map`).
+    auto attempt = [&](int64_t map_segment, double similarity, const std::vector<int>& lm_rows,
+                       const std::vector<int>& plane_rows) {
       Timer seg_timer;
-      const MapSegment& ms = map.segments[ranked[r].second];
       SegmentAttempt att;
       att.frame_segment = s;
-      att.map_segment = ms.id;
-      att.similarity = -ranked[r].first;
-      std::vector<int> lm_rows;
-      for (LandmarkId id : ms.point_ids) {
-        const auto it = point_index.find(id);
-        JR_CHECK(it != point_index.end(), "LandmarkSet.segments id ", ms.id, ": unknown point id ",
-                 id);
-        lm_rows.push_back(it->second);
-      }
+      att.map_segment = map_segment;
+      att.similarity = similarity;
       cv::Mat lm_desc(static_cast<int>(lm_rows.size()), map.descriptors.cols, CV_32F);
       for (size_t i = 0; i < lm_rows.size(); ++i)
         map.descriptors.row(lm_rows[i]).copyTo(lm_desc.row(static_cast<int>(i)));
@@ -241,12 +236,7 @@ SegmentRegistrationResult RegisterSegments(const FrameFeatures& frame, const Int
       }
       std::vector<IndexPair> planes;
       if (fs.plane >= 0)
-        for (LandmarkId id : ms.plane_ids) {
-          const auto it = plane_index.find(id);
-          JR_CHECK(it != plane_index.end(), "LandmarkSet.segments id ", ms.id,
-                   ": unknown plane id ", id);
-          planes.push_back({fs.plane, it->second});
-        }
+        for (int row : plane_rows) planes.push_back({fs.plane, row});
       const Correspondences corrs = Build(frame, camera, map, matches, planes);
       const RansacResult rr =
           EstimatePoseRansac(corrs, options.segment_ransac, DeriveSeed(seed, out.attempts.size()));
@@ -260,6 +250,35 @@ SegmentRegistrationResult RegisterSegments(const FrameFeatures& frame, const Int
       att.plane_inliers = reg.plane_inliers;
       out.attempts.push_back(std::move(att));
       out.segment_ransac_ms += seg_timer.ElapsedMs();
+    };
+    std::vector<int> union_points, union_planes;
+    for (size_t r = 0; r < k_used; ++r) {
+      const MapSegment& ms = map.segments[ranked[r].second];
+      std::vector<int> lm_rows, plane_rows;
+      for (LandmarkId id : ms.point_ids) {
+        const auto it = point_index.find(id);
+        JR_CHECK(it != point_index.end(), "LandmarkSet.segments id ", ms.id, ": unknown point id ",
+                 id);
+        lm_rows.push_back(it->second);
+      }
+      for (LandmarkId id : ms.plane_ids) {
+        const auto it = plane_index.find(id);
+        JR_CHECK(it != plane_index.end(), "LandmarkSet.segments id ", ms.id, ": unknown plane id ",
+                 id);
+        plane_rows.push_back(it->second);
+      }
+      attempt(ms.id, -ranked[r].first, lm_rows, plane_rows);
+      if (options.union_of_top_k) {
+        union_points.insert(union_points.end(), lm_rows.begin(), lm_rows.end());
+        union_planes.insert(union_planes.end(), plane_rows.begin(), plane_rows.end());
+      }
+    }
+    if (options.union_of_top_k && k_used > 1) {
+      for (std::vector<int>* rows : {&union_points, &union_planes}) {
+        std::sort(rows->begin(), rows->end());
+        rows->erase(std::unique(rows->begin(), rows->end()), rows->end());
+      }
+      attempt(-1, -ranked[0].first, union_points, union_planes);
     }
   }
 

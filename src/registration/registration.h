@@ -94,12 +94,17 @@ struct SegmentRegistrationOptions {
   RansacOptions final_ransac;    // the final RANSAC over all frame measurements
   double agreement_ratio = 0.5;  // a segment is "matched" when this fraction of its RANSAC
                                  // inliers are inliers of the final registration, (0, 1]
+  // Beyond the paper: one more attempt per frame segment against the union of the landmarks of
+  // its top_k retrieved map segments (a turning object shows each keyframe only part of the
+  // face the frame sees, so one map segment alone can hold too few of its matches); false is
+  // the paper's registration.
+  bool union_of_top_k = true;
   void Check() const;
 };
 
 struct SegmentAttempt {
   int frame_segment = -1;
-  int64_t map_segment = -1;  // MapSegment::id
+  int64_t map_segment = -1;  // MapSegment::id; -1 for the union of the top_k (union_of_top_k)
   double similarity = 0.0;   // VLAD dot product
   bool success = false;      // segment RANSAC succeeded
   std::string reason;

@@ -242,5 +242,70 @@ TEST(RegisterSegments, FindsSmallObjectAfterAbruptRotationWhereFrameBasedFails) 
                         again.registration.map_from_camera.translation.data(), 3 * sizeof(double)));
 }
 
+// A turning object's face seen now spans two keyframes' segments, each holding five of its ten
+// landmarks: one map segment alone gives fewer matches than segment_ransac.min_inliers (6), the
+// union of the top_k retrieved map segments (union_of_top_k) gives all ten.
+TEST(RegisterSegments, UnionOfTopKFindsAFaceSplitOverTwoMapSegments) {
+  Rng rng(33);
+  const Intrinsics K;
+  std::vector<Eigen::Vector3d> obj;
+  for (int i = 0; i < 10; ++i)
+    obj.emplace_back(rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1));
+  LandmarkSet object_map;
+  object_map.descriptors = test::RandomDescriptors(rng, 10);
+  for (int i = 0; i < 10; ++i) object_map.points.push_back({200 + i, obj[i]});
+  const std::vector<float> face_vlad = RandomVlad(rng);
+  MapSegment first, second;
+  first.id = 3;
+  second.id = 4;
+  for (int i = 0; i < 10; ++i) (i < 5 ? first : second).point_ids.push_back(200 + i);
+  first.vlad = NoisyVlad(rng, face_vlad, 0.02);
+  second.vlad = NoisyVlad(rng, face_vlad, 0.02);
+  object_map.segments = {first, second};
+  object_map.Check();
+
+  const Rigid3 camera_from_object(QuatFromRpyDeg(10, -25, 40), Eigen::Vector3d(0.1, -0.05, 1.2));
+  FrameFeatures frame;
+  std::vector<cv::Mat> rows;
+  Segment face;
+  face.vlad = NoisyVlad(rng, face_vlad, 0.02);
+  for (int i = 0; i < 10; ++i) {
+    face.points.push_back(static_cast<int>(frame.points.size()));
+    frame.points.push_back(Observe(K, camera_from_object * obj[i], rng, true));
+    frame.points.back().segment = 0;
+    rows.push_back(test::PerturbDescriptors(rng, object_map.descriptors.row(i), 3.0));
+  }
+  frame.segments.push_back(face);
+  cv::vconcat(rows, frame.descriptors);
+
+  SegmentRegistrationOptions per_segment;  // the paper's registration
+  per_segment.union_of_top_k = false;
+  const SegmentRegistrationResult alone = RegisterSegments(frame, K, object_map, per_segment, 9);
+  ASSERT_EQ(alone.attempts.size(), 2u);
+  for (const SegmentAttempt& a : alone.attempts) {
+    EXPECT_FALSE(a.success);
+    EXPECT_LE(a.num_matched, 5);
+  }
+  EXPECT_FALSE(alone.registration.success);
+
+  const SegmentRegistrationOptions with_union;  // the default
+  ASSERT_TRUE(with_union.union_of_top_k);
+  const SegmentRegistrationResult seg = RegisterSegments(frame, K, object_map, with_union, 9);
+  ASSERT_EQ(seg.attempts.size(), 3u);
+  const SegmentAttempt& u = seg.attempts.back();
+  EXPECT_EQ(u.map_segment, -1);
+  EXPECT_TRUE(u.success) << u.reason;
+  EXPECT_EQ(u.num_matched, 10);
+  ASSERT_TRUE(seg.registration.success) << seg.registration.reason;
+  EXPECT_EQ(seg.chosen_attempt, 2);
+  EXPECT_EQ(seg.matched_segments, std::vector<int>{0});
+  const Rigid3 object_from_camera = camera_from_object.Inverse();
+  EXPECT_LT(TranslationError(seg.registration.map_from_camera, object_from_camera), 0.01);
+  EXPECT_LT(RotationErrorDeg(seg.registration.map_from_camera, object_from_camera), 1.0);
+  int right = 0;
+  for (const auto& m : seg.registration.point_inliers) right += m.landmark == 200 + m.measurement;
+  EXPECT_GE(right, 9);
+}
+
 }  // namespace
 }  // namespace jr
