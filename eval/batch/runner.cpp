@@ -385,6 +385,11 @@ BatchPlan PrepareBatchPlan(const BatchOptions& o) {
   plan.manifest = LoadManifest(o.manifest);
   const Manifest& m = plan.manifest;
   plan.defaults = o.run_defaults ? *o.run_defaults : QueryDefaults(o, m);
+  // Batch scoring is deterministic: BA runs on the tracking thread (`sync`) unless the manifest or
+  // --set chooses another mode (the run command's own default is `async`, a thread per map).
+  if (plan.defaults.contains("ba") && plan.defaults["ba"].is_object() &&
+      plan.defaults["ba"].contains("mode"))
+    plan.defaults["ba"]["mode"] = "sync";
   // Every config first: unknown keys and wrong types fail before anything is rendered or run.
   const std::vector<Json> points = ExpandGrid(m);
   std::vector<Json> configs;

@@ -19,11 +19,13 @@
 namespace jr {
 
 struct BundleAdjustmentOptions {
-  std::string mode = "sync";  // "sync" (deterministic), "async" (a thread per map), "off"
-  int every_keyframes = 1;    // run after every n-th new keyframe of a map, >= 1
-  int max_iterations = 15;    // Levenberg-Marquardt iterations, >= 1
-  int window_keyframes = 0;   // optimise only the last n keyframes (older fixed); 0 = all, >= 0
-  double huber = 2.0;         // Huber threshold in sigmas, > 0
+  // "async" (default: a thread per map, tracking never waits), "sync" (on the tracking thread,
+  // deterministic: what batch scoring uses), "off"
+  std::string mode = "async";
+  int every_keyframes = 1;   // run after every n-th new keyframe of a map, >= 1
+  int max_iterations = 15;   // Levenberg-Marquardt iterations, >= 1
+  int window_keyframes = 0;  // optimise only the last n keyframes (older fixed); 0 = all, >= 0
+  double huber = 2.0;        // Huber threshold in sigmas, > 0
   double min_point_sigma_m = 0.002;  // floor on sigma_Z of 3D point residuals, > 0
   double pixel_sigma = 1.0;          // px, std of 2D keypoints, > 0
   double normal_sigma = 0.01;        // std of plane normal components, > 0

@@ -118,6 +118,25 @@ TEST_F(Batch, SweepOfTwoSequencesByThreeValuesWithTwoJobsGivesSixRows) {
   EXPECT_FALSE(fs::exists(tmp_ / "out" / "work" / rows[0].id));
 }
 
+// The run command defaults to BA async (a thread per map); batch scoring is deterministic, so
+// the batch runs with BA sync unless the manifest or --set asks for another mode.
+TEST_F(Batch, RunsWithBaSyncUnlessTheManifestChoosesAMode) {
+  Json defaults = Json::parse(test::FakeDefaultConfig());
+  defaults["ba"] = {{"mode", "async"}, {"every_keyframes", 1}};
+  for (const std::string extra : {"", R"(, "set": ["ba.mode=async"])"}) {
+    const fs::path out = tmp_ / (extra.empty() ? "default" : "async");
+    auto o = Options(WriteManifest(extra), out);
+    o.run_defaults = defaults;
+    const batch::BatchResult r = batch::RunBatch(o);
+    ASSERT_EQ(r.ok, 6);
+    for (const ResultRow& row : batch::ReadResults(out)) {
+      const Json cfg = LoadJsonFile(out / "configs" / (row.id + ".json"));
+      EXPECT_EQ(cfg["ba"]["mode"], extra.empty() ? "sync" : "async") << row.id;
+      EXPECT_EQ(cfg["ba"]["every_keyframes"], 1);
+    }
+  }
+}
+
 TEST_F(Batch, RunIdsAreDeterministicAndDependOnSequenceConfigAndSeed) {
   const auto m = WriteManifest(R"(, "seeds": [1, 2])");
   const auto a = batch::PrepareBatchPlan(Options(m, tmp_ / "a"));

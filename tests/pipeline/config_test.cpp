@@ -24,7 +24,7 @@ TEST(PipelineConfig, DefaultsRoundTrip) {
   for (const char* key : {"frontend", "registration", "mapping", "detection", "init", "ba"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_EQ(j["ba"]["mode"], "sync");
+  EXPECT_EQ(j["ba"]["mode"], "async");  // issue 6: async is the default, sync for batch scoring
   EXPECT_EQ(j["frontend"]["points"]["upsample"], true);
   EXPECT_EQ(j["registration"]["frame"]["matcher"]["method"], "approximate");
   const PipelineOptions back = PipelineOptionsFromJson(j, "test");

@@ -1,7 +1,7 @@
 #pragma once
 // Shared by the pipeline tests: the jointrecon binary, a pipeline run through the library
-// (RunPipeline, what `jointrecon run` calls; seed 5, the committed vocabulary), and its score
-// by `jointrecon eval`.
+// (RunPipeline, what `jointrecon run` calls; seed 5, the committed vocabulary, BA sync), and
+// its score by `jointrecon eval`.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -20,6 +20,8 @@ inline std::string Bin() { return (BinDir() / "jointrecon").string(); }
 
 inline RunSummary RunOn(const std::filesystem::path& seq, const std::filesystem::path& out,
                         std::vector<std::string> sets = {}, uint64_t seed = 5) {
+  // Deterministic unless a test asks for another BA mode (the run command's default is async).
+  sets.insert(sets.begin(), "ba.mode=sync");
   ResolvedConfig rc = ResolvePipelineConfig("", sets);
   rc.options.vocabulary = (SourceDir() / "scenes/vocab/default_k64.vocab").string();
   RunOptions ro;
