@@ -96,9 +96,9 @@ struct SegmentRegistrationOptions {
                                  // inliers are inliers of the final registration, (0, 1]
   // Beyond the paper: one more attempt per frame segment against the union of the landmarks of
   // its top_k retrieved map segments (a turning object shows each keyframe only part of the
-  // face the frame sees, so one map segment alone can hold too few of its matches); false is
-  // the paper's registration.
-  bool union_of_top_k = true;
+  // face the frame sees, so one map segment alone can hold too few of its matches). Off by
+  // default (the paper's registration): measured trade-off in docs/registration.md.
+  bool union_of_top_k = false;
   void Check() const;
 };
 

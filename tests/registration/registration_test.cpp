@@ -278,8 +278,8 @@ TEST(RegisterSegments, UnionOfTopKFindsAFaceSplitOverTwoMapSegments) {
   frame.segments.push_back(face);
   cv::vconcat(rows, frame.descriptors);
 
-  SegmentRegistrationOptions per_segment;  // the paper's registration
-  per_segment.union_of_top_k = false;
+  const SegmentRegistrationOptions per_segment;  // the default: the paper's registration
+  ASSERT_FALSE(per_segment.union_of_top_k);
   const SegmentRegistrationResult alone = RegisterSegments(frame, K, object_map, per_segment, 9);
   ASSERT_EQ(alone.attempts.size(), 2u);
   for (const SegmentAttempt& a : alone.attempts) {
@@ -288,8 +288,8 @@ TEST(RegisterSegments, UnionOfTopKFindsAFaceSplitOverTwoMapSegments) {
   }
   EXPECT_FALSE(alone.registration.success);
 
-  const SegmentRegistrationOptions with_union;  // the default
-  ASSERT_TRUE(with_union.union_of_top_k);
+  SegmentRegistrationOptions with_union;
+  with_union.union_of_top_k = true;
   const SegmentRegistrationResult seg = RegisterSegments(frame, K, object_map, with_union, 9);
   ASSERT_EQ(seg.attempts.size(), 3u);
   const SegmentAttempt& u = seg.attempts.back();
