@@ -209,6 +209,7 @@ void Describe(SegmentRegistrationOptions& o, V& v) {
   v("final_ransac", o.final_ransac);
   v("agreement_ratio", o.agreement_ratio);
   v("union_of_top_k", o.union_of_top_k);
+  v("tie_break_by_cost", o.tie_break_by_cost);
 }
 template <class V>
 void Describe(PlaneHypothesisOptions& o, V& v) {

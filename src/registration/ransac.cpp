@@ -206,13 +206,15 @@ int CountMatchedMeasurements(const Correspondences& corrs) {
 }
 
 int ClassifyInliers(const Correspondences& corrs, const Rigid3& T, const RansacOptions& o,
-                    std::vector<char>* point_inliers, std::vector<char>* plane_inliers) {
+                    std::vector<char>* point_inliers, std::vector<char>* plane_inliers,
+                    double* cost) {
   const Eigen::Matrix3d R = T.R();
   const Eigen::Matrix3d Rt = R.transpose();
   const double cos_max = std::cos(o.plane_max_angle_deg * M_PI / 180.0);
   point_inliers->assign(corrs.points.size(), 0);
   plane_inliers->assign(corrs.planes.size(), 0);
   int count = 0;
+  double sum = 0.0;
   // Each measurement keeps its best correspondence: owner[measurement] = correspondence index.
   auto classify = [&](auto&& error_of, size_t n, auto&& measurement_of, std::vector<char>* mask) {
     int max_m = -1;
@@ -232,6 +234,7 @@ int ClassifyInliers(const Correspondences& corrs, const Rigid3& T, const RansacO
       if (owner[m] >= 0) {
         (*mask)[owner[m]] = 1;
         ++count;
+        sum += best[m];
       }
   };
   classify(
@@ -244,6 +247,7 @@ int ClassifyInliers(const Correspondences& corrs, const Rigid3& T, const RansacO
   classify([&](size_t i) { return PlaneError(corrs.planes[i], R, T.translation, o, cos_max); },
            corrs.planes.size(), [&](size_t i) { return corrs.planes[i].measurement; },
            plane_inliers);
+  if (cost) *cost = sum;
   return count;
 }
 
@@ -337,14 +341,17 @@ RansacResult EstimatePoseRansac(const Correspondences& corrs, const RansacOption
   res.solver = best_kind;
   Timer refine_timer;
   Rigid3 pose = best_pose;
-  res.num_inliers = ClassifyInliers(corrs, pose, o, &res.point_inliers, &res.plane_inliers);
+  res.num_inliers =
+      ClassifyInliers(corrs, pose, o, &res.point_inliers, &res.plane_inliers, &res.inlier_cost);
   for (int round = 0; round < o.refine_rounds && res.num_inliers >= 3; ++round) {
     const RefineResult ref =
         RefinePose(corrs, res.point_inliers, res.plane_inliers, pose, o.refine);
     if (!ref.success) break;
     std::vector<char> pi, li;
-    const int n = ClassifyInliers(corrs, ref.map_from_camera, o, &pi, &li);
+    double cost = 0.0;
+    const int n = ClassifyInliers(corrs, ref.map_from_camera, o, &pi, &li, &cost);
     pose = ref.map_from_camera;
+    res.inlier_cost = cost;
     const bool same = pi == res.point_inliers && li == res.plane_inliers;
     res.point_inliers.swap(pi);
     res.plane_inliers.swap(li);

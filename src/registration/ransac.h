@@ -48,6 +48,9 @@ struct RansacResult {
   double inlier_ratio = 0.0;
   std::vector<char> point_inliers;  // per correspondence; at most one per measurement
   std::vector<char> plane_inliers;
+  // Sum over the inlier measurements of their squared error over the squared inlier threshold
+  // (each in [0, 1)): among poses with the same inliers, the lower fits them better.
+  double inlier_cost = 0.0;
   double ransac_ms = 0.0, refine_ms = 0.0;
 };
 
@@ -55,10 +58,11 @@ RansacResult EstimatePoseRansac(const Correspondences& corrs, const RansacOption
                                 uint64_t seed);
 
 // Inlier classification of all correspondences under a pose (each measurement keeps only its
-// best-fitting correspondence). Returns the number of distinct inlier measurements.
+// best-fitting correspondence). Returns the number of distinct inlier measurements; `cost`, when
+// given, receives their summed normalised error (RansacResult::inlier_cost).
 int ClassifyInliers(const Correspondences& corrs, const Rigid3& map_from_camera,
                     const RansacOptions& options, std::vector<char>* point_inliers,
-                    std::vector<char>* plane_inliers);
+                    std::vector<char>* plane_inliers, double* cost = nullptr);
 
 // Distinct measurements among the correspondences (the denominator of the inlier ratio).
 int CountMatchedMeasurements(const Correspondences& corrs);

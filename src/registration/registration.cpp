@@ -38,6 +38,7 @@ RegistrationResult FromRansac(const Correspondences& corrs, const LandmarkSet& m
   out.num_matched = r.num_matched;
   out.num_inliers = r.num_inliers;
   out.inlier_ratio = r.inlier_ratio;
+  out.inlier_cost = r.inlier_cost;
   out.ransac_iterations = r.iterations;
   out.timings.ransac_ms = r.ransac_ms;
   out.timings.refine_ms = r.refine_ms;
@@ -77,6 +78,22 @@ std::vector<IndexPair> AllPlanePairs(const FrameFeatures& frame, const LandmarkS
   return out;
 }
 
+// The rows of `ids` in a landmark set, through `index` (id -> row); `kind` names the landmark
+// kind in the error for an id the set does not hold.
+std::vector<int> RowsOf(const std::vector<LandmarkId>& ids,
+                        const std::unordered_map<LandmarkId, int>& index, int64_t segment_id,
+                        const char* kind) {
+  std::vector<int> rows;
+  rows.reserve(ids.size());
+  for (LandmarkId id : ids) {
+    const auto it = index.find(id);
+    JR_CHECK(it != index.end(), "LandmarkSet.segments id ", segment_id, ": unknown ", kind, " id ",
+             id);
+    rows.push_back(it->second);
+  }
+  return rows;
+}
+
 }  // namespace
 
 void FrameRegistrationOptions::Check() const {
@@ -112,7 +129,7 @@ RegistrationResult RegisterMatches(const FrameFeatures& frame, const Intrinsics&
     ClassifyInliers(again, r.map_from_camera, ransac, &pi, &li);
     const RefineResult ref = RefinePose(again, pi, li, r.map_from_camera, ransac.refine);
     if (ref.success) {
-      const int n = ClassifyInliers(again, ref.map_from_camera, ransac, &pi, &li);
+      const int n = ClassifyInliers(again, ref.map_from_camera, ransac, &pi, &li, &r.inlier_cost);
       const int matched = CountMatchedMeasurements(again);
       r.map_from_camera = ref.map_from_camera;
       r.point_inliers = pi;
@@ -254,19 +271,10 @@ SegmentRegistrationResult RegisterSegments(const FrameFeatures& frame, const Int
     std::vector<int> union_points, union_planes;
     for (size_t r = 0; r < k_used; ++r) {
       const MapSegment& ms = map.segments[ranked[r].second];
-      std::vector<int> lm_rows, plane_rows;
-      for (LandmarkId id : ms.point_ids) {
-        const auto it = point_index.find(id);
-        JR_CHECK(it != point_index.end(), "LandmarkSet.segments id ", ms.id, ": unknown point id ",
-                 id);
-        lm_rows.push_back(it->second);
-      }
-      for (LandmarkId id : ms.plane_ids) {
-        const auto it = plane_index.find(id);
-        JR_CHECK(it != plane_index.end(), "LandmarkSet.segments id ", ms.id, ": unknown plane id ",
-                 id);
-        plane_rows.push_back(it->second);
-      }
+      const std::vector<int> lm_rows = RowsOf(ms.point_ids, point_index, ms.id, "point");
+      // The plane landmarks are candidates only for a segment that has a plane.
+      const std::vector<int> plane_rows =
+          fs.plane >= 0 ? RowsOf(ms.plane_ids, plane_index, ms.id, "plane") : std::vector<int>{};
       attempt(ms.id, -ranked[r].first, lm_rows, plane_rows);
       if (options.union_of_top_k) {
         union_points.insert(union_points.end(), lm_rows.begin(), lm_rows.end());
@@ -298,8 +306,11 @@ SegmentRegistrationResult RegisterSegments(const FrameFeatures& frame, const Int
     const auto planes = MatchPlanes(frame.planes, map.planes, predicted, options.predicted_planes);
     RegistrationResult reg = RegisterMatches(frame, camera, map, points, planes,
                                              options.final_ransac, DeriveSeed(seed, 1000003 + i));
-    const bool better = reg.success && (!out.registration.success ||
-                                        reg.num_inliers > out.registration.num_inliers);
+    const bool better =
+        reg.success &&
+        (!out.registration.success || reg.num_inliers > out.registration.num_inliers ||
+         (options.tie_break_by_cost && reg.num_inliers == out.registration.num_inliers &&
+          reg.inlier_cost < out.registration.inlier_cost));
     if (better || (out.chosen_attempt < 0 && i + 1 == order.size() && !out.registration.success)) {
       out.registration = std::move(reg);
       out.chosen_attempt = order[i];

@@ -49,6 +49,7 @@ struct RegistrationResult {
   int num_matched = 0;                               // distinct matched measurements
   int num_inliers = 0;                               // point + plane inliers
   double inlier_ratio = 0.0;
+  double inlier_cost = 0.0;  // RansacResult::inlier_cost of the final pose
   int ransac_iterations = 0;
   RegistrationTimings timings;
 };
@@ -99,6 +100,11 @@ struct SegmentRegistrationOptions {
   // face the frame sees, so one map segment alone can hold too few of its matches). Off by
   // default (the paper's registration): measured trade-off in docs/registration.md.
   bool union_of_top_k = false;
+  // Prediction-based refinements with the same number of inliers: keep the one whose inliers fit
+  // better (lower RegistrationResult::inlier_cost, the MSAC criterion) instead of the first
+  // tried. Beyond the paper; off by default (false keeps the first, the paper's rule): measured
+  // as neutral, docs/registration.md.
+  bool tie_break_by_cost = false;
   void Check() const;
 };
 

@@ -168,6 +168,37 @@ TEST_F(RansacTest, DeterministicBitForBit) {
   EXPECT_EQ(a.iterations, b.iterations);
 }
 
+// The inlier cost is each inlier's squared error over its squared threshold, summed: zero at the
+// true pose of noise-free data, and for a pose shifted by `delta` (too little to lose an inlier)
+// the sum of delta^2 / threshold^2 over the 3D points.
+TEST_F(RansacTest, InlierCostIsTheSummedNormalisedSquaredError) {
+  Rng rng(10);
+  const Rigid3 T = test::RandomPose(rng);
+  const Correspondences c = Make(rng, T, 80, 0, 0.0, 0, 0);
+  const RansacOptions o;
+  std::vector<char> pi, li;
+  double at_truth = -1.0;
+  ASSERT_EQ(ClassifyInliers(c, T, o, &pi, &li, &at_truth), 80);
+  EXPECT_NEAR(at_truth, 0.0, 1e-12);
+  for (double delta : {0.001, 0.002}) {
+    Rigid3 shifted = T;
+    shifted.translation += delta * Eigen::Vector3d(0.6, 0.0, 0.8);
+    double expected = 0.0;
+    for (const PointCorrespondence& p : c.points) {
+      ASSERT_TRUE(p.has_depth);
+      const double thr = std::max(o.min_sigma_m, o.sigma_z_multiplier * p.sigma_z);
+      expected += delta * delta / (thr * thr);
+    }
+    double cost = -1.0;
+    ASSERT_EQ(ClassifyInliers(c, shifted, o, &pi, &li, &cost), 80) << delta;
+    EXPECT_NEAR(cost, expected, 1e-9 * expected) << delta;
+    EXPECT_GT(cost, 0.0);
+  }
+  const RansacResult r = EstimatePoseRansac(c, o, 3);
+  ASSERT_TRUE(r.success) << r.reason;
+  EXPECT_NEAR(r.inlier_cost, 0.0, 1e-9);
+}
+
 TEST(RansacOptionsTest, CheckNamesField) {
   RansacOptions o;
   o.min_inlier_ratio = 1.5;
