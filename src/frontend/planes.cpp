@@ -290,28 +290,43 @@ void AccumulateLabels(const std::vector<int>& labels, const std::vector<float>& 
                       int h, const Region& region, std::vector<Moments>* all,
                       std::vector<Moments>* fit, std::vector<Eigen::Matrix3d>* scatter,
                       std::vector<double>* sigma2) {
+  // Per column its block column, -1 beyond the block grid (no integer division per pixel).
+  std::vector<int> block_col;
+  if (region.block_plane) {
+    block_col.resize(static_cast<size_t>(w));
+    for (int u = 0; u < w; ++u)
+      block_col[static_cast<size_t>(u)] = u < region.bw * region.bs ? u / region.bs : -1;
+  }
+  Moments* all_m = all ? all->data() : nullptr;
+  Moments* fit_m = fit ? fit->data() : nullptr;
+  Eigen::Matrix3d* scatter_m = scatter ? scatter->data() : nullptr;
+  double* sigma2_m = sigma2 ? sigma2->data() : nullptr;
   for (int v = 0; v < h; ++v) {
-    const int by = region.block_plane ? std::min(v / region.bs, region.bh - 1) : 0;
-    const bool row_in_grid = !region.block_plane || v < region.bh * region.bs;
+    const size_t row = static_cast<size_t>(v) * w;
+    const int* lab = &labels[row];
+    const float* zr = &zbuf[row];
+    // The row's blocks' planes; null outside the grid (no pixel of the row is in a region).
+    const int* row_blocks = nullptr;
+    if (region.block_plane && v < region.bh * region.bs) {
+      row_blocks = &(*region.block_plane)[static_cast<size_t>(v / region.bs) * region.bw];
+    }
     for (int u = 0; u < w; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      const int k = labels[i];
+      const int k = lab[u];
       if (k < 0) continue;
       const size_t sk = static_cast<size_t>(k);
-      const double x = ray_x[u] * zbuf[i], y = ray_y[v] * zbuf[i], z = zbuf[i];
-      if (all) (*all)[sk].Add(x, y, z);
-      const double sz = DepthSigma(zbuf[i]), s2 = sz * sz;
-      if (sigma2) (*sigma2)[sk] += s2;
+      const double x = ray_x[u] * zr[u], y = ray_y[v] * zr[u], z = zr[u];
+      if (all_m) all_m[sk].Add(x, y, z);
+      const double sz = DepthSigma(zr[u]), s2 = sz * sz;
+      if (sigma2_m) sigma2_m[sk] += s2;
       if (region.block_plane) {
-        if (!row_in_grid || u >= region.bw * region.bs) continue;
-        if ((*region.block_plane)[static_cast<size_t>(by * region.bw + u / region.bs)] != k) {
-          continue;
-        }
+        if (!row_blocks) continue;
+        const int bx = block_col[static_cast<size_t>(u)];
+        if (bx < 0 || row_blocks[bx] != k) continue;
       }
-      if (fit) (*fit)[sk].Add(x, y, z);
-      if (scatter) {
+      if (fit_m) fit_m[sk].Add(x, y, z);
+      if (scatter_m) {
         const double rx = ray_x[u], ry = ray_y[v];
-        Eigen::Matrix3d& ns = (*scatter)[sk];
+        Eigen::Matrix3d& ns = scatter_m[sk];
         ns(0, 0) += s2 * rx * rx;
         ns(0, 1) += s2 * rx * ry;
         ns(0, 2) += s2 * rx;
@@ -745,10 +760,15 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       }
       near_start[static_cast<size_t>(bw * bh)] = static_cast<int>(near_planes.size());
     }
+    // Block column and row of each pixel column and row (clamped to the grid, as the last partial
+    // blocks belong to the last full ones): no integer division per grown pixel.
+    std::vector<int> block_of_u(static_cast<size_t>(w)), block_of_v(static_cast<size_t>(h));
+    for (int u = 0; u < w; ++u) block_of_u[static_cast<size_t>(u)] = std::min(u / bs, bw - 1);
+    for (int v = 0; v < h; ++v) block_of_v[static_cast<size_t>(v)] = std::min(v / bs, bh - 1);
     auto may_grow = [&](int k, int u, int v) {  // may plane k grow into pixel (u, v)?
       if (reach < 0) return true;
-      const int bx = std::min(u / bs, bw - 1), by = std::min(v / bs, bh - 1);
-      const size_t b = static_cast<size_t>(by * bw + bx);
+      const size_t b = static_cast<size_t>(block_of_v[static_cast<size_t>(v)] * bw +
+                                           block_of_u[static_cast<size_t>(u)]);
       for (int t = near_start[b]; t < near_start[b + 1]; ++t) {
         if (near_planes[static_cast<size_t>(t)] == k) return true;
       }
@@ -758,17 +778,31 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     best.assign(static_cast<size_t>(w) * h, 1e30f);
     std::vector<int>& queue = ws.queue;
     const float k_sigma0 = static_cast<float>(options.refine_k_sigma);
-    // The pixel's distance-to-plane threshold in units of k sigma_Z (see noise_factor).
-    auto sigma_scale = [&](const PlaneFit& f, int u, int v) {
-      return noise_factor(static_cast<float>(f.normal.x()), static_cast<float>(f.normal.y()),
-                          static_cast<float>(f.normal.z()), u, v,
-                          options.refine_noise_along_normal);
+    // The planes' coefficients in float, as the distance test uses them (converted once per pass
+    // rather than per pixel; the same values).
+    struct PlaneF {
+      float nx, ny, nz, d;
     };
-    auto distance = [&](const PlaneFit& f, int u, int v) {
-      const float z = zbuf[static_cast<size_t>(v) * w + u];
-      return std::fabs(static_cast<float>(f.normal.x()) * ray_x[static_cast<size_t>(u)] * z +
-                       static_cast<float>(f.normal.y()) * ray_y[static_cast<size_t>(v)] * z +
-                       static_cast<float>(f.normal.z()) * z + static_cast<float>(f.d));
+    std::vector<PlaneF> planes_f(static_cast<size_t>(num_planes));
+    // The pixel's distance-to-plane threshold in units of k sigma_Z (see noise_factor).
+    const bool refine_noise = options.refine_noise_along_normal;
+    auto distance = [&](const PlaneF& f, int u, int v, float z) {
+      return std::fabs(f.nx * ray_x[static_cast<size_t>(u)] * z +
+                       f.ny * ray_y[static_cast<size_t>(v)] * z + f.nz * z + f.d);
+    };
+    // Queues a row's plane pixels that touch another label (or none): the growth's seeds.
+    auto queue_border_row = [&](int v) {
+      const int* lab = &labels[static_cast<size_t>(v) * w];
+      // The rows above and below; the row itself at the image border (no neighbour there).
+      const int* up = v > 0 ? lab - w : lab;
+      const int* down = v + 1 < h ? lab + w : lab;
+      for (int u = 0; u < w; ++u) {
+        const int k = lab[u];
+        if (k < 0) continue;
+        const int left = u > 0 ? lab[u - 1] : k, right = u + 1 < w ? lab[u + 1] : k;
+        // Non-short-circuit: one branch per pixel, which is rarely taken (most are interior).
+        if ((left != k) | (right != k) | (up[u] != k) | (down[u] != k)) queue.push_back(v * w + u);
+      }
     };
     for (int pass = 0; pass < 2; ++pass) {
       const float k_sigma = k_sigma0;
@@ -783,37 +817,41 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
           fits[sk] = options.debias_noise ? FitDebiased(m1[sk], ns1[sk]) : Fit(m1[sk]);
         }
       }
+      for (int k = 0; k < num_planes; ++k) {
+        const PlaneFit& f = fits[static_cast<size_t>(k)];
+        planes_f[static_cast<size_t>(k)] = {
+            static_cast<float>(f.normal.x()), static_cast<float>(f.normal.y()),
+            static_cast<float>(f.normal.z()), static_cast<float>(f.d)};
+      }
+      // Release the pixels beyond k sigma_Z of their plane, row by row; a row's border pixels
+      // are queued once the next row is released too (the same seeds, in the same order, as a
+      // second pass over the image).
       queue.clear();
       for (int v = 0; v < h; ++v) {
+        const size_t row = static_cast<size_t>(v) * w;
+        int* lab = &labels[row];
+        const float* zr = &zbuf[row];
+        float* br = &best[row];
         for (int u = 0; u < w; ++u) {
-          const size_t i = static_cast<size_t>(v) * w + u;
-          if (labels[i] < 0) continue;
-          const float dist = distance(fits[static_cast<size_t>(labels[i])], u, v);
-          if (dist > k_sigma * static_cast<float>(DepthSigma(zbuf[i]))) {
-            labels[i] = -1;
-            best[i] = 1e30f;
+          if (lab[u] < 0) continue;
+          const float dist = distance(planes_f[static_cast<size_t>(lab[u])], u, v, zr[u]);
+          if (dist > k_sigma * static_cast<float>(DepthSigma(zr[u]))) {
+            lab[u] = -1;
+            br[u] = 1e30f;
             continue;
           }
-          best[i] = dist;
+          br[u] = dist;
         }
+        if (v > 0) queue_border_row(v - 1);
       }
-      for (int v = 0; v < h; ++v) {
-        for (int u = 0; u < w; ++u) {
-          const size_t i = static_cast<size_t>(v) * w + u;
-          if (labels[i] < 0) continue;
-          const bool border =
-              (u > 0 && labels[i - 1] != labels[i]) || (u + 1 < w && labels[i + 1] != labels[i]) ||
-              (v > 0 && labels[i - w] != labels[i]) || (v + 1 < h && labels[i + w] != labels[i]);
-          if (border) queue.push_back(static_cast<int>(i));
-        }
-      }
+      if (h > 0) queue_border_row(h - 1);
       for (size_t head = 0; head < queue.size(); ++head) {
         const int i = queue[head];
         const int k = labels[static_cast<size_t>(i)];
         if (k < 0) continue;
-        const PlaneFit& f = fits[static_cast<size_t>(k)];
+        const PlaneF& f = planes_f[static_cast<size_t>(k)];
         const float zi = zbuf[static_cast<size_t>(i)];
-        const int u = i % w, v = i / w;
+        const int v = i / w, u = i - v * w;
         const int nb[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1,
                            v + 1 < h ? i + w : -1};
         const int nu[4] = {u - 1, u + 1, u, u}, nv[4] = {v, v, v - 1, v + 1};
@@ -824,11 +862,15 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
           if (labels[sj] == k) continue;
           const float zj = zbuf[sj];
           if (zj <= 0.f || discontinuous(zi, zj) || !may_grow(k, nu[t], nv[t])) continue;
-          const float dist = distance(f, nu[t], nv[t]);
+          const float dist = distance(f, nu[t], nv[t], zj);
           // Into a free pixel within the distance noise; from another plane within sigma_Z
           // when closer (a narrow grazing face takes back its rows from a front face's block).
-          const float scale = labels[sj] < 0 ? sigma_scale(f, nu[t], nv[t]) : 1.f;
-          if (dist > k_sigma * static_cast<float>(DepthSigma(zj)) * scale || dist >= best[sj]) {
+          const float limit = k_sigma * static_cast<float>(DepthSigma(zj));
+          if (refine_noise) {
+            const float scale =
+                labels[sj] < 0 ? noise_factor(f.nx, f.ny, f.nz, nu[t], nv[t], true) : 1.f;
+            if (dist > limit * scale || dist >= best[sj]) continue;
+          } else if (dist > limit || dist >= best[sj]) {
             continue;
           }
           best[sj] = dist;
@@ -887,34 +929,38 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     p.mse = f.mse;
     result.planes.push_back(p);
   }
+  // The output ids; with the noise band below, `labels` becomes them too, in place (no new image
+  // buffer: a fresh 1.2 MB allocation per frame cost more in page faults than the band itself).
+  const bool band = options.support_k_sigma > 0.0 && !result.planes.empty();
   for (int v = 0; v < h; ++v) {
     int* out = result.labels.ptr<int>(v);
+    int* lab = &labels[static_cast<size_t>(v) * w];
     for (int u = 0; u < w; ++u) {
-      const int k = labels[static_cast<size_t>(v) * w + u];
+      const int k = lab[u];
       out[u] = k >= 0 ? remap[static_cast<size_t>(k)] : -1;
+      if (band) lab[u] = out[u];
     }
   }
   // The planes' noise bands: unlabelled pixels connected to a plane (no depth discontinuity)
   // through pixels within support_k_sigma sigma_Z of its final fit. They stay off the plane (its
   // reach is bounded) but are not object material either: the depth segments skip them, so an
   // object standing on a table is not joined to the table pixels around its contact line.
-  if (options.support_k_sigma > 0.0 && !result.planes.empty()) {
-    // In place: `labels` becomes the output ids, then also marks the band (no new image buffer:
-    // a fresh 1.2 MB allocation per frame cost more in page faults than the band itself).
-    for (size_t i = 0; i < labels.size(); ++i) {
-      if (labels[i] >= 0) labels[i] = remap[static_cast<size_t>(labels[i])];
-    }
+  if (band) {  // `labels` holds the output ids (above) and also marks the band
     std::vector<int>& queue = ws.queue;
     queue.clear();
+    auto is_free = [](int label, float z) { return (label < 0) & (z > 0.f); };
     for (int v = 0; v < h; ++v) {  // seeds: plane pixels next to an unlabelled valid pixel
+      const size_t row = static_cast<size_t>(v) * w;
+      const int* lab = &labels[row];
+      const float* zr = &zbuf[row];
       for (int u = 0; u < w; ++u) {
-        const size_t i = static_cast<size_t>(v) * w + u;
-        if (labels[i] < 0) continue;
-        const bool border = (u > 0 && labels[i - 1] < 0 && zbuf[i - 1] > 0.f) ||
-                            (u + 1 < w && labels[i + 1] < 0 && zbuf[i + 1] > 0.f) ||
-                            (v > 0 && labels[i - w] < 0 && zbuf[i - w] > 0.f) ||
-                            (v + 1 < h && labels[i + w] < 0 && zbuf[i + w] > 0.f);
-        if (border) queue.push_back(static_cast<int>(i));
+        if (lab[u] < 0) continue;
+        // Non-short-circuit within each neighbour: one rarely taken branch per plane pixel.
+        const bool border = (u > 0 && is_free(lab[u - 1], zr[u - 1])) |
+                            (u + 1 < w && is_free(lab[u + 1], zr[u + 1])) |
+                            (v > 0 && is_free(lab[u - w], zr[u - w])) |
+                            (v + 1 < h && is_free(lab[u + w], zr[u + w]));
+        if (border) queue.push_back(v * w + u);
       }
     }
     const float ks = static_cast<float>(options.support_k_sigma);
@@ -925,14 +971,16 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       const float nx = static_cast<float>(pm.normal.x()), ny = static_cast<float>(pm.normal.y()),
                   nz = static_cast<float>(pm.normal.z()), pd = static_cast<float>(pm.d);
       const float zi = zbuf[static_cast<size_t>(i)];
-      const int u = i % w, v = i / w;
+      const int v = i / w, u = i - v * w;
       const int nb[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1,
                          v + 1 < h ? i + w : -1};
-      for (const int j : nb) {
+      const int nu[4] = {u - 1, u + 1, u, u}, nv[4] = {v, v, v - 1, v + 1};
+      for (int t = 0; t < 4; ++t) {
+        const int j = nb[t];
         if (j < 0 || labels[static_cast<size_t>(j)] >= 0) continue;
         const float zj = zbuf[static_cast<size_t>(j)];
         if (zj <= 0.f || discontinuous(zi, zj)) continue;
-        const int uj = j % w, vj = j / w;
+        const int uj = nu[t], vj = nv[t];
         const float dist = std::fabs(nx * ray_x[static_cast<size_t>(uj)] * zj +
                                      ny * ray_y[static_cast<size_t>(vj)] * zj + nz * zj + pd);
         if (dist > ks * static_cast<float>(DepthSigma(zj)) *

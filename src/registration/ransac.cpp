@@ -348,10 +348,8 @@ RansacResult EstimatePoseRansac(const Correspondences& corrs, const RansacOption
         RefinePose(corrs, res.point_inliers, res.plane_inliers, pose, o.refine);
     if (!ref.success) break;
     std::vector<char> pi, li;
-    double cost = 0.0;
-    const int n = ClassifyInliers(corrs, ref.map_from_camera, o, &pi, &li, &cost);
+    const int n = ClassifyInliers(corrs, ref.map_from_camera, o, &pi, &li, &res.inlier_cost);
     pose = ref.map_from_camera;
-    res.inlier_cost = cost;
     const bool same = pi == res.point_inliers && li == res.plane_inliers;
     res.point_inliers.swap(pi);
     res.plane_inliers.swap(li);

@@ -251,9 +251,8 @@ SegmentRegistrationResult RegisterSegments(const FrameFeatures& frame, const Int
           m.train = lm_rows[m.train];
         }
       }
-      std::vector<IndexPair> planes;
-      if (fs.plane >= 0)
-        for (int row : plane_rows) planes.push_back({fs.plane, row});
+      std::vector<IndexPair> planes;  // plane_rows is empty unless the segment has a plane
+      for (int row : plane_rows) planes.push_back({fs.plane, row});
       const Correspondences corrs = Build(frame, camera, map, matches, planes);
       const RansacResult rr =
           EstimatePoseRansac(corrs, options.segment_ransac, DeriveSeed(seed, out.attempts.size()));
