@@ -1,6 +1,7 @@
 // Front-end benchmarks on a 640x480 synthetic room (floor, wall, box, sphere) with procedural
 // textures and Kinect depth noise, generated here with a fixed seed (tests/frontend/
-// synthetic_scene.h): points (SIFT, both presets), planes (the three AHC phases as counters),
+// synthetic_scene.h): points (SIFT, both presets), planes (the three AHC phases as counters; with
+// the colour image, as the front end calls it),
 // depth segments, segment grouping, VLAD, and the whole front end with 1 and 2 threads.
 // OpenCV's own thread pool is set to 1 thread so that "threads" means the front end's threads.
 #include <benchmark/benchmark.h>
@@ -72,7 +73,7 @@ void BM_Planes(benchmark::State& state) {
   size_t planes = 0;
   PlaneWorkspace ws;
   for (auto _ : state) {
-    const PlaneResult r = ExtractPlanes(Depth(), Intr(), PlaneOptions(), &ws);
+    const PlaneResult r = ExtractPlanes(Depth(), Intr(), PlaneOptions(), &ws, Frame().bgr);
     init += r.init_ms;
     merge += r.merge_ms;
     refine += r.refine_ms;

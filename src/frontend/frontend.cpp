@@ -114,7 +114,8 @@ FrontendResult ExtractFrameFeatures(const cv::Mat& bgr, const cv::Mat& depth_m,
   std::exception_ptr geometry_error;
   auto run_geometry = [&] {
     try {
-      if (options.extract_planes) planes = ExtractPlanes(depth, intrinsics, options.planes);
+      if (options.extract_planes)
+        planes = ExtractPlanes(depth, intrinsics, options.planes, nullptr, bgr);
       if (options.extract_depth_segments) {
         depth_segments = ExtractDepthSegments(depth, planes.labels, options.depth_segments,
                                               &planes.support_pixels);

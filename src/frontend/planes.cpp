@@ -373,12 +373,15 @@ void PlaneOptions::Check() const {
            refine_reach_blocks);
   JR_CHECK(support_k_sigma >= 0.0, "planes.support_k_sigma must be >= 0, got ", support_k_sigma);
   JR_CHECK(refine_k_sigma > 0.0, "planes.refine_k_sigma must be > 0, got ", refine_k_sigma);
+  JR_CHECK(refine_max_color_step >= 0.0, "planes.refine_max_color_step must be >= 0, got ",
+           refine_max_color_step);
   JR_CHECK(noise_along_normal_min > 0.0 && noise_along_normal_min <= 1.0,
            "planes.noise_along_normal_min must be in (0, 1], got ", noise_along_normal_min);
 }
 
 PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
-                          const PlaneOptions& options, PlaneWorkspace* workspace) {
+                          const PlaneOptions& options, PlaneWorkspace* workspace,
+                          const cv::Mat& bgr) {
   options.Check();
   PlaneResult result;
   if (depth.empty()) return result;
@@ -388,6 +391,13 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
            "ExtractPlanes: depth is ", depth.cols, "x", depth.rows, " but the intrinsics say ",
            intrinsics.width, "x", intrinsics.height);
   const int w = depth.cols, h = depth.rows;
+  const bool color_gate = options.refine_max_color_step > 0.0 && !bgr.empty();
+  if (color_gate) {
+    JR_CHECK(bgr.type() == CV_8UC3 && bgr.isContinuous() && bgr.cols == w && bgr.rows == h,
+             "ExtractPlanes: refine_max_color_step needs a continuous CV_8UC3 image of the depth's "
+             "size, got type ",
+             bgr.type(), " ", bgr.cols, "x", bgr.rows);
+  }
   result.labels = cv::Mat(h, w, CV_32S, cv::Scalar(-1));
 
   // ---- Phase 1: organised point cloud, blocks, graph.
@@ -778,6 +788,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     best.assign(static_cast<size_t>(w) * h, 1e30f);
     std::vector<int>& queue = ws.queue;
     const float k_sigma0 = static_cast<float>(options.refine_k_sigma);
+    const double color_step = options.refine_max_color_step;
     // The planes' coefficients in float, as the distance test uses them (converted once per pass
     // rather than per pixel; the same values).
     struct PlaneF {
@@ -872,6 +883,14 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
             if (dist > limit * scale || dist >= best[sj]) continue;
           } else if (dist > limit || dist >= best[sj]) {
             continue;
+          }
+          // Last: the colour test only for a pixel that passes the distance tests.
+          if (color_gate && labels[sj] < 0) {
+            const unsigned char* ci = bgr.data + 3 * static_cast<size_t>(i);
+            const unsigned char* cj = bgr.data + 3 * sj;
+            const int step = std::max(
+                {std::abs(ci[0] - cj[0]), std::abs(ci[1] - cj[1]), std::abs(ci[2] - cj[2])});
+            if (step > color_step) continue;
           }
           best[sj] = dist;
           labels[sj] = k;

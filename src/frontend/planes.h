@@ -88,6 +88,13 @@ struct PlaneOptions {
   bool refine_noise_along_normal = false;
   bool support_noise_along_normal = false;
   double noise_along_normal_min = 0.25;  // (0, 1]
+  // Growth into a free pixel also needs colour continuity: the largest per-channel difference
+  // (0-255) between the pixel and the plane pixel it grows from at most this (a curved object
+  // touching a plane tangentially, or a face of it coplanar with the plane, is usually another
+  // colour: the robot toy's belly band and hoof on the table edge, plane purity 0.933 -> 0.991;
+  // 25-35 all do that, 40 does not; docs/frontend.md). Used only with the colour image
+  // (ExtractPlanes' `bgr`; without one the growth is depth-only); 0 = off.
+  double refine_max_color_step = 35.0;  // >= 0
 
   // Final check on each refined plane: its MSE must not exceed max_rms_k_sigma^2 times the mean
   // sigma_Z^2 of its pixels plus rms_eps_m^2. The merge threshold's eps lets gently curved
@@ -141,8 +148,10 @@ struct PlaneWorkspace {
 
 // depth: CV_32FC1 in metres (0 / NaN / inf = invalid), already limited to the working range.
 // An empty or all-invalid depth image gives no planes. Throws jr::Error on a bad type or a size
-// that disagrees with the intrinsics.
+// that disagrees with the intrinsics. bgr (CV_8UC3, the depth's size, or empty) is used only by
+// refine_max_color_step.
 PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
-                          const PlaneOptions& options, PlaneWorkspace* workspace = nullptr);
+                          const PlaneOptions& options, PlaneWorkspace* workspace = nullptr,
+                          const cv::Mat& bgr = cv::Mat());
 
 }  // namespace jr

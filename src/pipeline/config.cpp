@@ -100,6 +100,7 @@ void Describe(PlaneOptions& o, V& v) {
   v("refine_noise_along_normal", o.refine_noise_along_normal);
   v("support_noise_along_normal", o.support_noise_along_normal);
   v("noise_along_normal_min", o.noise_along_normal_min);
+  v("refine_max_color_step", o.refine_max_color_step);
   v("debias_noise", o.debias_noise);
   v("debias_merge", o.debias_merge);
   v("fit_block_region_only", o.fit_block_region_only);

@@ -391,6 +391,59 @@ TEST(Planes, DegenerateFrames) {
   EXPECT_THROW(ExtractPlanes(cv::Mat(10, 10, CV_32F, cv::Scalar(1)), k, PlaneOptions()), Error);
 }
 
+// A wall at 2 m filling the view whose right part (u >= 400) has one pixel without depth in every
+// block: those blocks are not part of any block-level region, but their other pixels lie on the
+// wall, so the refinement grows the wall into them (up to refine_reach_blocks). When that part
+// is another colour, the colour gate keeps the growth out; of the same colour, it does not.
+TEST(Planes, ColorStepKeepsTheGrowthOffACoplanarPatchOfAnotherColour) {
+  const Intrinsics k;
+  cv::Mat depth(k.height, k.width, CV_32F, cv::Scalar(2.0f));
+  const int bs = PlaneOptions().block_size;
+  for (int v = bs / 2; v < k.height; v += bs) {
+    for (int u = 400 + bs / 2; u < k.width; u += bs) depth.at<float>(v, u) = 0.f;
+  }
+  cv::Mat grey(k.height, k.width, CV_8UC3, cv::Scalar(128, 128, 128));
+  cv::Mat two_colours = grey.clone();
+  two_colours(cv::Rect(400, 0, k.width - 400, k.height)).setTo(cv::Scalar(40, 180, 40));
+  // Wall pixels left and right of u = 400.
+  auto count = [&](const PlaneResult& r, int* left, int* right) {
+    *left = *right = 0;
+    for (int v = 0; v < k.height; ++v) {
+      for (int u = 0; u < k.width; ++u) {
+        if (r.labels.at<int>(v, u) != 0) continue;
+        ++(u < 400 ? *left : *right);
+      }
+    }
+  };
+  PlaneOptions no_gate, gate;
+  no_gate.refine_max_color_step = 0.0;
+  gate.refine_max_color_step = 35.0;
+  int left_off = 0, right_off = 0, left_on = 0, right_on = 0, left_grey = 0, right_grey = 0;
+  const PlaneResult off = ExtractPlanes(depth, k, no_gate, nullptr, two_colours);
+  const PlaneResult on = ExtractPlanes(depth, k, gate, nullptr, two_colours);
+  const PlaneResult same_colour = ExtractPlanes(depth, k, gate, nullptr, grey);
+  ASSERT_FALSE(off.planes.empty());
+  ASSERT_FALSE(on.planes.empty());
+  ASSERT_FALSE(same_colour.planes.empty());
+  count(off, &left_off, &right_off);
+  count(on, &left_on, &right_on);
+  count(same_colour, &left_grey, &right_grey);
+  EXPECT_EQ(left_off, 400 * k.height);  // the whole left part is the wall
+  // Grown into every pixel with depth of the next block column (the reach is one block).
+  EXPECT_EQ(right_off, bs * k.height - k.height / bs);
+  EXPECT_EQ(left_on, left_off);
+  EXPECT_EQ(right_on, 0);
+  EXPECT_EQ(left_grey, left_off);
+  EXPECT_EQ(right_grey, right_off);
+  // Without an image the gate is off; an image of the wrong type or size is an error.
+  const PlaneResult no_image = ExtractPlanes(depth, k, gate);
+  int left_none = 0, right_none = 0;
+  count(no_image, &left_none, &right_none);
+  EXPECT_EQ(right_none, right_off);
+  EXPECT_THROW(ExtractPlanes(depth, k, gate, nullptr, cv::Mat(k.height, k.width, CV_8UC1)), Error);
+  EXPECT_THROW(ExtractPlanes(depth, k, gate, nullptr, cv::Mat(10, 10, CV_8UC3)), Error);
+}
+
 TEST(Planes, OptionsCheckNamesField) {
   PlaneOptions o;
   o.block_size = 1;
@@ -402,6 +455,9 @@ TEST(Planes, OptionsCheckNamesField) {
   }
   o = PlaneOptions();
   o.refine_k_sigma = 0;
+  EXPECT_THROW(o.Check(), Error);
+  o = PlaneOptions();
+  o.refine_max_color_step = -1;
   EXPECT_THROW(o.Check(), Error);
   for (const double bad : {0.0, 1.5}) {
     o = PlaneOptions();
