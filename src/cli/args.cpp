@@ -21,7 +21,10 @@ void ArgParser::Option(const std::string& name, const std::string& metavar, cons
   specs_[name] = {metavar, help, true, repeatable};
   spec_order_.push_back(name);
 }
-void ArgParser::Positional(const std::string& name, const std::string& help, bool required) {
+void ArgParser::Positional(const std::string& name, const std::string& help, bool required,
+                           bool variadic) {
+  if (variadic_) throw std::logic_error("ArgParser: a positional after the variadic one");
+  variadic_ = variadic;
   pos_specs_.emplace_back(name, help);
   if (required) ++required_positionals_;
 }
@@ -82,7 +85,7 @@ bool ArgParser::Parse(int argc, char** argv) {
   if (positionals_.size() < required_positionals_)
     throw UsageError(command_ + ": missing argument " + pos_specs_[positionals_.size()].first +
                      " (see --help)");
-  if (positionals_.size() > pos_specs_.size())
+  if (!variadic_ && positionals_.size() > pos_specs_.size())
     throw UsageError(command_ + ": unexpected argument '" + positionals_[pos_specs_.size()] + "'");
   return true;
 }

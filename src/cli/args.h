@@ -14,7 +14,9 @@ class ArgParser {
   void Flag(const std::string& name, const std::string& help);
   void Option(const std::string& name, const std::string& metavar, const std::string& help,
               bool repeatable = false);
-  void Positional(const std::string& name, const std::string& help, bool required = true);
+  // variadic: the last positional, taking every remaining argument (SEQ..., SCENE.json...).
+  void Positional(const std::string& name, const std::string& help, bool required = true,
+                  bool variadic = false);
 
   // Returns false if --help was given (help already printed to stdout).
   bool Parse(int argc, char** argv);
@@ -38,6 +40,7 @@ class ArgParser {
   std::vector<std::string> spec_order_;
   std::vector<std::pair<std::string, std::string>> pos_specs_;
   size_t required_positionals_ = 0;
+  bool variadic_ = false;
   std::map<std::string, std::vector<std::string>> values_;
   std::vector<std::string> positionals_;
 };

@@ -27,7 +27,7 @@ int CmdVocab(int argc, char** argv) {
               "Trains a VLAD vocabulary (seeded k-means++ and Lloyd iterations) from the SIFT\n"
               "descriptors of evenly spaced frames of the given sequences and/or of N seeded\n"
               "procedural images. Train on sequences that are NOT the ones you score on.");
-  p.Positional("SEQ", "sequence folders (any number)", false);
+  p.Positional("SEQ", "sequence folders (any number)", false, true);
   p.Option("out", "FILE", "vocabulary file to write");
   p.Option("frames-per-seq", "N", "frames used per sequence, evenly spaced (default 20)");
   p.Option("synthetic", "N", "also use N procedural 640x480 images (default 0)");

@@ -35,15 +35,19 @@ TEST(Cli, VocabAndInspect) {
   if (!fs::exists(Bin())) GTEST_SKIP() << "jointrecon not built";
   test::TempDir tmp;
   const fs::path seq = WriteRoomSequence(tmp / "seq");
+  const fs::path seq2 = WriteRoomSequence(tmp / "seq2");
   std::string out;
   ASSERT_EQ(test::RunCommand(Bin() + " vocab --quiet --out " + (tmp / "v.vocab").string() + " " +
-                                 seq.string() + " --frames-per-seq 2 --k 8 --synthetic 1",
+                                 seq.string() + " " + seq2.string() +
+                                 " --frames-per-seq 2 --k 8 --synthetic 1",
                              &out),
             0)
       << out;
   const Vocabulary v = LoadVocabulary(tmp / "v.vocab");
   EXPECT_EQ(v.k(), 8);
+  // Both sequences were read (the SEQ... positional takes any number).
   EXPECT_NE(v.source.find("seq (2 frames)"), std::string::npos) << v.source;
+  EXPECT_NE(v.source.find("seq2 (2 frames)"), std::string::npos) << v.source;
 
   ASSERT_EQ(test::RunCommand(Bin() + " inspect " + seq.string() + " --frame 1 --out " +
                                  (tmp / "insp").string() + " --vocab " + (tmp / "v.vocab").string(),
