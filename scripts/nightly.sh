@@ -32,6 +32,11 @@ mkdir -p "$report"
   echo "manifest: $manifest  baseline: $baseline"
 } > "$report/provenance.txt"
 
+# Physical plausibility of the shipped scenes (`jointrecon lint`, docs/scene-format.md): reported in
+# scene_lint.txt, not gated (the known interpenetrations are an open item there).
+"$bin" lint scenes/*.json > "$report/scene_lint.txt" 2>&1 ||
+  echo "nightly: scene lint found interpenetrations (see $report/scene_lint.txt)" >&2
+
 # A fresh batch folder each night; the scene cache is shared between nights.
 rm -rf "$report/batch"
 "$bin" batch "$manifest" --out "$report/batch" --jobs "$jobs" --cache "$cache" \
