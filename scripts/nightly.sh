@@ -33,7 +33,7 @@ mkdir -p "$report"
 } > "$report/provenance.txt"
 
 # Physical plausibility of the shipped scenes (`jointrecon lint`, docs/scene-format.md): reported in
-# scene_lint.txt, not gated (the known interpenetrations are an open item there).
+# scene_lint.txt, not gated here (SceneCheck.ShippedScenesHaveNoInterpenetration gates it).
 "$bin" lint scenes/*.json > "$report/scene_lint.txt" 2>&1 ||
   echo "nightly: scene lint found interpenetrations (see $report/scene_lint.txt)" >&2
 

@@ -248,29 +248,76 @@ double CsvValue(const fs::path& file, int frame, int map, int column) {
   return 0.0;
 }
 
-// two_objects_simultaneous: from frame 52 on the can passes behind a static can of the same
-// radius; the depth at the occluding contour is continuous, so one depth segment spans both cans
-// and holds static inliers, which block the whole-segment rule, and a matched segment gives all
-// of it to the can. Deciding such mixed segments point by point against the can's inliers
-// (detection.min_mixed_claims) classifies more points right while the cans touch (frames
-// 52-58) and keeps the can's map on the can afterwards (frames 61-89). Measured on run seeds 0-5
-// (docs/pipeline.md): object F1 of frames 52-58 0.954-0.979 against 0.939-0.961, of frames
-// 61-89 0.563-0.921 against 0.452-0.842; the helper's seed is 5, the closest case.
-TEST(EndToEndTwoObjects, MixedSegmentsKeepTheCanApartFromTheStaticCan) {
-  test::TempDir tmp;
-  Render("two_objects_simultaneous", 90, tmp / "seq");
-  RunOn(tmp / "seq", tmp / "mixed", {"ba.mode=sync"});
-  RunOn(tmp / "seq", tmp / "whole", {"ba.mode=sync", "detection.min_mixed_claims=0"});
-  Eval(tmp / "mixed", tmp / "seq");
-  Eval(tmp / "whole", tmp / "seq");
-  auto mean_f1 = [&](const char* run, int first, int last) {
+// two_objects_simultaneous, rendered once, run once with the default config (BA sync, seed 5);
+// each test compares that run with one that turns a classification rule off.
+class EndToEndTwoObjects : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    tmp_ = new test::TempDir();
+    Render("two_objects_simultaneous", 90, tmp_->path() / "seq");
+    RunOn(tmp_->path() / "seq", tmp_->path() / "default", {"ba.mode=sync"});
+    Eval(tmp_->path() / "default", tmp_->path() / "seq");
+  }
+  static void TearDownTestSuite() {
+    delete tmp_;
+    tmp_ = nullptr;
+  }
+  static fs::path Dir() { return tmp_->path(); }
+  static double MeanF1(const char* run, int first, int last) {
     double sum = 0;
     for (int frame = first; frame <= last; ++frame)
-      sum += CsvValue(tmp / run / "metrics.classification.csv", frame, -1, 3);
+      sum += CsvValue(Dir() / run / "metrics.classification.csv", frame, -1, 3);
     return sum / (last - first + 1);
+  }
+  static test::TempDir* tmp_;
+};
+test::TempDir* EndToEndTwoObjects::tmp_ = nullptr;
+
+// From frame 50 on the can passes 5-10 mm behind the static can (the scene is lint-clean: the
+// two never interpenetrate). Seen from the camera the depth step where the can's silhouette
+// meets the static can is within the discontinuity threshold, so one depth segment spans both
+// cans and holds static inliers, which block the whole-segment rule, and a matched segment gives
+// all of it to the can. Deciding such mixed segments point by point against the can's inliers
+// (detection.min_mixed_claims) keeps the can's points right. Measured on run seeds 0, 1, 2, 5
+// (docs/pipeline.md): object F1 of frames 62-89 0.993-0.995 with the rule, 0.498-0.505
+// without; the can's F1 0.988-0.991 against 0.635-0.646.
+TEST_F(EndToEndTwoObjects, MixedSegmentsKeepTheCanApartFromTheStaticCan) {
+  RunOn(Dir() / "seq", Dir() / "whole", {"ba.mode=sync", "detection.min_mixed_claims=0"});
+  Eval(Dir() / "whole", Dir() / "seq");
+  EXPECT_GT(MeanF1("default", 62, 89), MeanF1("whole", 62, 89) + 0.2);
+  EXPECT_GT(MeanF1("default", 62, 89), 0.95);
+}
+
+// A segment an object map claimed a quarter of (detection.min_claimed_fraction), that holds no
+// static inlier and lies within the object's extent, goes to the object whole: the crate's faces
+// its registration did not reach. Measured on run seeds 0, 1, 2, 5: crate F1 0.997-0.998 with
+// the rule, 0.939-0.965 without; its map's contamination 0.0% either way.
+TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContamination) {
+  RunOn(Dir() / "seq", Dir() / "inliers", {"ba.mode=sync", "detection.min_claimed_fraction=2"});
+  const Json a = LoadJsonFile(Dir() / "default" / "metrics.json");
+  const Json b = Eval(Dir() / "inliers", Dir() / "seq");
+  auto crate = [](const Json& m) -> const Json& {
+    for (const Json& o : m["objects"]) {
+      if (o["name"] == "crate") return o;
+    }
+    ADD_FAILURE() << "no crate in " << m.dump();
+    return m;
   };
-  EXPECT_GT(mean_f1("mixed", 52, 58), mean_f1("whole", 52, 58) + 0.01);
-  EXPECT_GT(mean_f1("mixed", 61, 89), mean_f1("whole", 61, 89) + 0.05);
+  auto contamination = [](const Json& m, int map_id) {
+    for (const Json& map : m["maps"]) {
+      if (map["map_id"].get<int>() == map_id && !map["contamination"].is_null())
+        return map["contamination"].get<double>();
+    }
+    ADD_FAILURE() << "no contamination for map " << map_id;
+    return 1.0;
+  };
+  const Json& ca = crate(a);
+  const Json& cb = crate(b);
+  ASSERT_FALSE(ca["map_id"].is_null());
+  ASSERT_FALSE(cb["map_id"].is_null());
+  EXPECT_GT(ca["f1"].get<double>(), cb["f1"].get<double>() + 0.03);
+  EXPECT_LE(contamination(a, ca["map_id"].get<int>()),
+            contamination(b, cb["map_id"].get<int>()) + 0.005);
 }
 
 // object_dominant_view: a big box fills much of the view and starts to move at frame 15; at
@@ -290,35 +337,6 @@ TEST(EndToEndObjectDominant, PartsMovingLikeATrackedObjectJoinItsMap) {
   ASSERT_EQ(a["objects"].size(), 1u);
   ASSERT_FALSE(a["objects"][0]["map_id"].is_null());
   EXPECT_GT(a["objects"][0]["f1"].get<double>(), b["objects"][0]["f1"].get<double>());
-}
-
-// paper_scene2_robot_toy: the toy's texture gives few keypoints and its registration few
-// inliers. A segment the object map claimed part of (at least detection.min_claimed_fraction),
-// that holds no static inlier and lies within the object's extent, goes to the object whole;
-// without that rule most of the toy's points stay static when the toy is split into many
-// segments. Since the plane merge normal test the toy is one depth segment, which segment-based
-// registration matches whole (both runs 0.983 on 40 frames), so the test splits it as before:
-// facets, frontend.planes.merge_normal_k_sigma = 0 (real sensors and other objects still split).
-TEST(EndToEndScene2, WholeSegmentClaimRaisesObjectF1WithoutContamination) {
-  test::TempDir tmp;
-  Render("paper_scene2_robot_toy", 40, tmp / "seq");
-  const std::string facets = "frontend.planes.merge_normal_k_sigma=0";
-  RunOn(tmp / "seq", tmp / "claim", {"ba.mode=sync", facets});
-  RunOn(tmp / "seq", tmp / "inliers", {"ba.mode=sync", facets, "detection.min_claimed_fraction=2"});
-  const Json a = Eval(tmp / "claim", tmp / "seq");
-  const Json b = Eval(tmp / "inliers", tmp / "seq");
-  ASSERT_FALSE(a["objects"][0]["map_id"].is_null());
-  ASSERT_FALSE(b["objects"][0]["map_id"].is_null());
-  EXPECT_GT(a["objects"][0]["f1"].get<double>(), b["objects"][0]["f1"].get<double>() + 0.05);
-  // The object map takes in no background (the static map's contamination is its landmarks made
-  // on the toy before it moved, which this rule does not touch).
-  const int object_map = a["objects"][0]["map_id"].get<int>();
-  for (const Json& map : a["maps"]) {
-    if (map["map_id"].get<int>() == object_map) {
-      ASSERT_FALSE(map["contamination"].is_null());
-      EXPECT_LE(map["contamination"].get<double>(), 0.02) << map.dump();
-    }
-  }
 }
 
 }  // namespace

@@ -134,6 +134,26 @@ TEST(SceneCheck, LintCommandExitsOneOnAnInterpenetrationAndNamesTheBadField) {
   EXPECT_NE(out.find("frames"), std::string::npos) << out;
 }
 
+// Every shipped scene is physically possible: no object passes through a solid (the toy's hooves
+// went through the table and two_objects' can through the static can before they were corrected).
+TEST(SceneCheck, ShippedScenesHaveNoInterpenetration) {
+  int scenes = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(test::SourceDir() / "scenes")) {
+    if (entry.path().extension() != ".json") continue;
+    SCOPED_TRACE(entry.path().string());
+    ++scenes;
+    SceneCheckOptions strict;
+    strict.tolerance_m = 0.001;
+    const SceneCheckResult r = CheckInterpenetration(LoadScene(entry.path()), strict);
+    for (const Interpenetration& o : r.overlaps) {
+      ADD_FAILURE() << o.a << " inside " << o.b << ": frames " << o.first_frame << "-"
+                    << o.last_frame << ", " << 1000.0 * o.max_depth_m << " mm";
+    }
+    EXPECT_EQ(r.pairs_unchecked, 0);
+  }
+  EXPECT_GE(scenes, 6);
+}
+
 TEST(SceneCheck, BadOptionsThrow) {
   SceneCheckOptions o;
   o.tolerance_m = 0.0;
