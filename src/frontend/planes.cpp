@@ -416,6 +416,15 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     for (int u = 0; u < w; ++u) out[u] = ValidDepth(zr[u]) ? zr[u] : 0.f;
   }
   auto z_at = [&](int u, int v) { return zbuf[static_cast<size_t>(v) * w + u]; };
+  // A plane's coefficients in float, as the pixel distance tests use them, and the distance of
+  // pixel (u, v) at depth z to it (the refinement's growth and the noise band).
+  struct PlaneF {
+    float nx, ny, nz, d;
+  };
+  auto distance = [&](const PlaneF& f, int u, int v, float z) {
+    return std::fabs(f.nx * ray_x[static_cast<size_t>(u)] * z +
+                     f.ny * ray_y[static_cast<size_t>(v)] * z + f.nz * z + f.d);
+  };
   auto discontinuous = [&](float a, float b) {
     return std::fabs(a - b) > options.discontinuity.Threshold(std::min(a, b));
   };
@@ -789,18 +798,11 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     std::vector<int>& queue = ws.queue;
     const float k_sigma0 = static_cast<float>(options.refine_k_sigma);
     const double color_step = options.refine_max_color_step;
-    // The planes' coefficients in float, as the distance test uses them (converted once per pass
-    // rather than per pixel; the same values).
-    struct PlaneF {
-      float nx, ny, nz, d;
-    };
+    // The planes' coefficients in float (converted once per pass rather than per pixel; the
+    // same values).
     std::vector<PlaneF> planes_f(static_cast<size_t>(num_planes));
     // The pixel's distance-to-plane threshold in units of k sigma_Z (see noise_factor).
     const bool refine_noise = options.refine_noise_along_normal;
-    auto distance = [&](const PlaneF& f, int u, int v, float z) {
-      return std::fabs(f.nx * ray_x[static_cast<size_t>(u)] * z +
-                       f.ny * ray_y[static_cast<size_t>(v)] * z + f.nz * z + f.d);
-    };
     // Queues a row's plane pixels that touch another label (or none): the growth's seeds.
     auto queue_border_row = [&](int v) {
       const int* lab = &labels[static_cast<size_t>(v) * w];
@@ -987,8 +989,8 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       const int i = queue[head];
       const PlaneMeasurement& pm =
           result.planes[static_cast<size_t>(labels[static_cast<size_t>(i)])];
-      const float nx = static_cast<float>(pm.normal.x()), ny = static_cast<float>(pm.normal.y()),
-                  nz = static_cast<float>(pm.normal.z()), pd = static_cast<float>(pm.d);
+      const PlaneF f{static_cast<float>(pm.normal.x()), static_cast<float>(pm.normal.y()),
+                     static_cast<float>(pm.normal.z()), static_cast<float>(pm.d)};
       const float zi = zbuf[static_cast<size_t>(i)];
       const int v = i / w, u = i - v * w;
       const int nb[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1,
@@ -1000,10 +1002,9 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         const float zj = zbuf[static_cast<size_t>(j)];
         if (zj <= 0.f || discontinuous(zi, zj)) continue;
         const int uj = nu[t], vj = nv[t];
-        const float dist = std::fabs(nx * ray_x[static_cast<size_t>(uj)] * zj +
-                                     ny * ray_y[static_cast<size_t>(vj)] * zj + nz * zj + pd);
-        if (dist > ks * static_cast<float>(DepthSigma(zj)) *
-                       noise_factor(nx, ny, nz, uj, vj, options.support_noise_along_normal)) {
+        if (distance(f, uj, vj, zj) >
+            ks * static_cast<float>(DepthSigma(zj)) *
+                noise_factor(f.nx, f.ny, f.nz, uj, vj, options.support_noise_along_normal)) {
           continue;
         }
         labels[static_cast<size_t>(j)] = labels[static_cast<size_t>(i)];

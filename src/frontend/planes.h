@@ -91,9 +91,9 @@ struct PlaneOptions {
   // Growth into a free pixel also needs colour continuity: the largest per-channel difference
   // (0-255) between the pixel and the plane pixel it grows from at most this (a curved object
   // touching a plane tangentially, or a face of it coplanar with the plane, is usually another
-  // colour: the robot toy's belly band and hoof on the table edge, plane purity 0.933 -> 0.991;
-  // 25-35 all do that, 40 does not; docs/frontend.md). Used only with the colour image
-  // (ExtractPlanes' `bgr`; without one the growth is depth-only); 0 = off.
+  // colour: the robot toy's belly band and hoof on the table edge, plane purity 0.933 -> 0.991 on
+  // the uncorrected scene; 25-35 all do that, 40 does not; docs/frontend.md). Used only with the
+  // colour image (ExtractPlanes' `bgr`; without one the growth is depth-only); 0 = off.
   double refine_max_color_step = 35.0;  // >= 0
 
   // Final check on each refined plane: its MSE must not exceed max_rms_k_sigma^2 times the mean
