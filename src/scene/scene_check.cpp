@@ -120,7 +120,7 @@ SceneCheckResult CheckInterpenetration(const Scene& scene, const SceneCheckOptio
   }
 
   SceneCheckResult result;
-  // Pair (object i, partner): partner < statics.size() is a static solid, else object index.
+  // Object i against a partner solid: static k (partner_is_object false) or object k.
   auto test_pair = [&](size_t i, const Solid& partner, bool partner_is_object, size_t k) {
     const Solid& a = objects[i];
     if (!a.primitive && !partner.primitive) {

@@ -2,8 +2,8 @@
 // Physical plausibility of a scene's motion: does a moving object pass through a static solid or
 // through another object? Rendered frames of such a scene show two surfaces meeting without any
 // depth step (or with the depth of whichever is nearer), which no real sequence can contain, so a
-// front end or tracker scored on them is scored on an impossible input. `jointrecon scene-check`
-// reports these per pair of solids.
+// front end or tracker scored on them is scored on an impossible input. `jointrecon lint` reports
+// these per pair of solids.
 #include <string>
 #include <vector>
 
