@@ -82,11 +82,11 @@ struct PlaneOptions {
   // r = (rx, ry, 1): a point moves by dz r when its depth does; |n.r| = |d| / Z on the plane, small
   // on floors and walls seen at grazing angles). The refinement's release of labelled pixels keeps
   // sigma_Z: with the tighter limit there, a grazing wall's refit followed its own tilt
-  // (two_objects side wall 0.15 -> 0.29 deg, 3 -> 15 mm at the origin). Off by default: with both
-  // on, the office's small far box keeps its base (front-end coverage 0.632 -> 0.827), but on run
-  // seed 5 of two_objects the can's map is lost where it leaves the static can (docs/frontend.md).
-  bool refine_noise_along_normal = false;
-  bool support_noise_along_normal = false;
+  // (two_objects side wall 0.15 -> 0.29 deg, 3 -> 15 mm at the origin). On by default: with both
+  // on, the office's small far box keeps its base (front-end coverage 0.632 -> 0.827); the growth
+  // limit alone gives 0.648 and the band alone 0.728 (docs/frontend.md).
+  bool refine_noise_along_normal = true;
+  bool support_noise_along_normal = true;
   double noise_along_normal_min = 0.25;  // (0, 1]
   // Growth into a free pixel also needs colour continuity: the largest per-channel difference
   // (0-255) between the pixel and the plane pixel it grows from at most this (a curved object

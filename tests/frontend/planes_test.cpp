@@ -287,7 +287,10 @@ TEST(Planes, BoxOnFarFloorIsNotTakenByTheFloorsNoiseBand) {
   scene.world_from_camera = test::CameraRotation(12.0, 0.0);
   scene.planes = {{1, 1.2, 1}, {2, 7.0, 2}};
   scene.boxes = {{Eigen::Vector3d(-0.1, 1.0, 3.9), Eigen::Vector3d(0.1, 1.2, 4.1), 3}};
-  PlaneOptions along;  // thresholds in units of the distance noise
+  PlaneOptions plain;  // thresholds in units of sigma_Z
+  plain.refine_noise_along_normal = false;
+  plain.support_noise_along_normal = false;
+  PlaneOptions along;  // thresholds in units of the distance noise (the defaults)
   along.refine_noise_along_normal = true;
   along.support_noise_along_normal = true;
   for (uint64_t seed = 1; seed <= 3; ++seed) {
@@ -295,7 +298,7 @@ TEST(Planes, BoxOnFarFloorIsNotTakenByTheFloorsNoiseBand) {
     const test::SynthFrame f = test::RenderSynth(scene, true, seed);
     double free_share[2] = {0, 0};  // share of the box's pixels on no foreign plane, in no band
     for (int on = 0; on < 2; ++on) {
-      const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, on ? along : PlaneOptions());
+      const PlaneResult r = ExtractPlanes(f.depth, scene.intrinsics, on ? along : plain);
       std::vector<char> band(static_cast<size_t>(f.face.total()), 0);
       for (const int i : r.support_pixels) band[static_cast<size_t>(i)] = 1;
       // Planes whose pixels are mostly the box's own (its front face) do not take it away.
