@@ -3,7 +3,6 @@
 // Also: determinism under BA sync, and per-frame bad input that must not stop the run.
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
@@ -73,8 +72,8 @@ TEST_F(EndToEnd, StaticOnlyHasNoObjectMapAndSmallAte) {
 TEST_F(EndToEnd, SyncRunsAreByteIdenticalExceptTimings) {
   const fs::path seq = tmp_->path() / "static";
   const fs::path a = tmp_->path() / "det_a", b = tmp_->path() / "det_b";
-  RunOn(seq, a, {"ba.mode=sync"});
-  RunOn(seq, b, {"ba.mode=sync"});
+  RunOn(seq, a);  // RunOn runs with ba.mode=sync
+  RunOn(seq, b);
   int compared = 0;
   for (const auto& e : fs::recursive_directory_iterator(a)) {
     if (!e.is_regular_file()) continue;
@@ -164,19 +163,29 @@ TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
   EXPECT_LT(obj["rot_rmse_with_history_deg"].get<double>(), 2.0);
 }
 
-// The per-frame pose errors of ground-truth object `gt_id` in RUN/metrics.objects.csv: frame ->
-// (translation error m, rotation error deg).
+// The data rows of a CSV file (its header skipped), each split at commas.
+std::vector<std::vector<std::string>> CsvRows(const fs::path& file) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(file);
+  EXPECT_TRUE(in.good()) << "cannot read " << file;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string>& cells = rows.emplace_back();
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+  }
+  return rows;
+}
+
+// The per-frame pose errors of ground-truth object `gt_id` in RUN/metrics.objects.csv
+// (gt_id,map_id,frame,trans_err_m,rot_err_deg,...): frame -> (translation error m, rotation
+// error deg).
 std::map<int, std::pair<double, double>> ObjectErrors(const fs::path& run, int gt_id) {
   std::map<int, std::pair<double, double>> out;
-  std::ifstream in(run / "metrics.objects.csv");
-  std::string line;
-  std::getline(in, line);  // gt_id,map_id,frame,trans_err_m,rot_err_deg,...
-  while (std::getline(in, line)) {
-    int id = 0, map = 0, frame = 0;
-    double t = 0, r = 0;
-    if (std::sscanf(line.c_str(), "%d,%d,%d,%lf,%lf", &id, &map, &frame, &t, &r) == 5 &&
-        id == gt_id) {
-      out[frame] = {t, r};
+  for (const auto& cells : CsvRows(run / "metrics.objects.csv")) {
+    if (cells.size() >= 5 && std::stoi(cells[0]) == gt_id) {
+      out[std::stoi(cells[2])] = {std::stod(cells[3]), std::stod(cells[4])};
     }
   }
   return out;
@@ -198,8 +207,8 @@ void ExpectBoxRightThroughTheTurn(const std::map<int, std::pair<double, double>>
 TEST(EndToEndScene1, PlaneHypothesesKeepTheBoxThroughItsFiftyDegreeTurn) {
   test::TempDir tmp;
   Render("paper_scene1_desk_discrete", 47, tmp / "seq");
-  const RunSummary with = RunOn(tmp / "seq", tmp / "planes", {"ba.mode=sync"});
-  RunOn(tmp / "seq", tmp / "none", {"ba.mode=sync", "registration.plane_relocalisation=false"});
+  const RunSummary with = RunOn(tmp / "seq", tmp / "planes");
+  RunOn(tmp / "seq", tmp / "none", {"registration.plane_relocalisation=false"});
   EXPECT_EQ(with.maps, 2);
   Eval(tmp / "planes", tmp / "seq");
   Eval(tmp / "none", tmp / "seq");
@@ -219,8 +228,8 @@ TEST(EndToEndScene1, PlaneHypothesesKeepTheBoxThroughItsFiftyDegreeTurn) {
 TEST(EndToEndScene1, DescriptorDistanceDecidesBetweenSymmetricPlaneHypotheses) {
   test::TempDir tmp;
   Render("paper_scene1_desk_discrete", 47, tmp / "seq");
-  RunOn(tmp / "seq", tmp / "lead", {"ba.mode=sync"}, 1);
-  RunOn(tmp / "seq", tmp / "most", {"ba.mode=sync", "registration.plane_hypothesis_min_lead=0"}, 1);
+  RunOn(tmp / "seq", tmp / "lead", {}, 1);
+  RunOn(tmp / "seq", tmp / "most", {"registration.plane_hypothesis_min_lead=0"}, 1);
   Eval(tmp / "lead", tmp / "seq");
   Eval(tmp / "most", tmp / "seq");
   const auto a = ObjectErrors(tmp / "lead", 1), b = ObjectErrors(tmp / "most", 1);
@@ -229,16 +238,10 @@ TEST(EndToEndScene1, DescriptorDistanceDecidesBetweenSymmetricPlaneHypotheses) {
   EXPECT_GT(b.at(46).second, 30.0) << "the most-inliers rule picked the right pose here";
 }
 
-// Column `column` (0-based) of RUN/FILE's rows whose first column is `frame` and, with
+// Column `column` (0-based) of FILE's first row whose first column is `frame` and, with
 // map >= 0, whose second is `map` (metrics.classification.csv, map_stats.csv).
 double CsvValue(const fs::path& file, int frame, int map, int column) {
-  std::ifstream in(file);
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+  for (const auto& cells : CsvRows(file)) {
     if (cells.size() > static_cast<size_t>(column) && std::stoi(cells[0]) == frame &&
         (map < 0 || std::stoi(cells[1]) == map)) {
       return std::stod(cells[static_cast<size_t>(column)]);
@@ -255,7 +258,7 @@ class EndToEndTwoObjects : public ::testing::Test {
   static void SetUpTestSuite() {
     tmp_ = new test::TempDir();
     Render("two_objects_simultaneous", 90, tmp_->path() / "seq");
-    RunOn(tmp_->path() / "seq", tmp_->path() / "default", {"ba.mode=sync"});
+    RunOn(tmp_->path() / "seq", tmp_->path() / "default");
     Eval(tmp_->path() / "default", tmp_->path() / "seq");
   }
   static void TearDownTestSuite() {
@@ -282,7 +285,7 @@ test::TempDir* EndToEndTwoObjects::tmp_ = nullptr;
 // (docs/pipeline.md): object F1 of frames 62-89 0.993-0.995 with the rule, 0.498-0.505
 // without; the can's F1 0.988-0.991 against 0.635-0.646.
 TEST_F(EndToEndTwoObjects, MixedSegmentsKeepTheCanApartFromTheStaticCan) {
-  RunOn(Dir() / "seq", Dir() / "whole", {"ba.mode=sync", "detection.min_mixed_claims=0"});
+  RunOn(Dir() / "seq", Dir() / "whole", {"detection.min_mixed_claims=0"});
   Eval(Dir() / "whole", Dir() / "seq");
   EXPECT_GT(MeanF1("default", 62, 89), MeanF1("whole", 62, 89) + 0.2);
   EXPECT_GT(MeanF1("default", 62, 89), 0.95);
@@ -293,7 +296,7 @@ TEST_F(EndToEndTwoObjects, MixedSegmentsKeepTheCanApartFromTheStaticCan) {
 // its registration did not reach. Measured on run seeds 0, 1, 2, 5: crate F1 0.997-0.998 with
 // the rule, 0.939-0.965 without; its map's contamination 0.0% either way.
 TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContamination) {
-  RunOn(Dir() / "seq", Dir() / "inliers", {"ba.mode=sync", "detection.min_claimed_fraction=2"});
+  RunOn(Dir() / "seq", Dir() / "inliers", {"detection.min_claimed_fraction=2"});
   const Json a = LoadJsonFile(Dir() / "default" / "metrics.json");
   const Json b = Eval(Dir() / "inliers", Dir() / "seq");
   auto crate = [](const Json& m) -> const Json& {
@@ -318,6 +321,7 @@ TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContami
   EXPECT_GT(ca["f1"].get<double>(), cb["f1"].get<double>() + 0.03);
   EXPECT_LE(contamination(a, ca["map_id"].get<int>()),
             contamination(b, cb["map_id"].get<int>()) + 0.005);
+  EXPECT_LE(contamination(a, ca["map_id"].get<int>()), 0.02);  // measured 0.0%
 }
 
 // object_dominant_view: a big box fills much of the view and starts to move at frame 15; at
@@ -327,9 +331,9 @@ TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContami
 TEST(EndToEndObjectDominant, PartsMovingLikeATrackedObjectJoinItsMap) {
   test::TempDir tmp;
   Render("object_dominant_view", 24, tmp / "seq");
-  const RunSummary joined = RunOn(tmp / "seq", tmp / "joined", {"ba.mode=sync"});
+  const RunSummary joined = RunOn(tmp / "seq", tmp / "joined");
   const RunSummary apart =
-      RunOn(tmp / "seq", tmp / "apart", {"ba.mode=sync", "detection.join_tracked_by_motion=false"});
+      RunOn(tmp / "seq", tmp / "apart", {"detection.join_tracked_by_motion=false"});
   EXPECT_EQ(joined.maps, 2);
   EXPECT_EQ(apart.maps, 3);
   const Json a = Eval(tmp / "joined", tmp / "seq");
