@@ -239,17 +239,29 @@ bool NormalAgrees(const NormalStat& part, const NormalStat& uni, const PlaneOpti
 struct Node {
   Moments m;
   PlaneFit fit;
-  NormalStat ns;  // filled when the normal test is on
-  std::vector<int> nbrs;
+  NormalStat ns;          // filled when the normal test is on
+  std::vector<int> nbrs;  // slots of the neighbouring nodes
+  // The order in which the nodes came to be (blocks by index, then one per merge): the ties of
+  // the heap and of the candidate scan are broken by it, so the merge order does not depend on
+  // which slot a merged node occupies.
+  int key = 0;
+  // The fit normal's products (Products), and Quad / Lin of the node's own moments with them:
+  // the neighbour's half of a candidate score, fixed while the node lives.
+  double pp[6] = {0, 0, 0, 0, 0, 0};
+  double quad_own = 0.0, lin_own = 0.0;
   bool alive = true;
+  void CacheProducts() {
+    Products(fit.normal, pp);
+    quad_own = m.Quad(pp);
+    lin_own = m.Lin(fit.normal);
+  }
 };
 
 struct HeapEntry {
   double mse;
-  int node;
-  bool operator>(const HeapEntry& o) const {
-    return mse != o.mse ? mse > o.mse : node > o.node;  // ties by id: deterministic
-  }
+  int key;   // Node::key: ties by creation order, deterministic
+  int node;  // slot; stale when the node died or the slot holds a newer node (another key)
+  bool operator>(const HeapEntry& o) const { return mse != o.mse ? mse > o.mse : key > o.key; }
 };
 
 int FindRoot(std::vector<int>& parent, int i) {
@@ -260,20 +272,16 @@ int FindRoot(std::vector<int>& parent, int i) {
   return i;
 }
 
-// Replaces a and b by c in a neighbour list (c appears once).
-void Relink(std::vector<int>& nbrs, int a, int b, int c) {
-  size_t out = 0;
-  bool have_c = false;
-  for (size_t i = 0; i < nbrs.size(); ++i) {
-    int x = nbrs[i];
-    if (x == a || x == b) x = c;
-    if (x == c) {
-      if (have_c) continue;
-      have_c = true;
-    }
-    nbrs[out++] = x;
+// Replaces `from` by `to` in a neighbour list that holds `from` (`to` then appears once).
+// Returns whether `to` was in the list already.
+bool Relink(std::vector<int>& nbrs, int from, int to) {
+  const auto f = std::find(nbrs.begin(), nbrs.end(), from);
+  if (std::find(nbrs.begin(), nbrs.end(), to) != nbrs.end()) {
+    nbrs.erase(f);
+    return true;
   }
-  nbrs.resize(out);
+  *f = to;
+  return false;
 }
 
 // Per plane label: moments of its pixels' points (`all`, may be null) and, over the pixels inside
@@ -441,7 +449,6 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   const int bw = w / bs, bh = h / bs;  // a partial last row/column of blocks is left to phase 3
   result.num_blocks = bw * bh;
   std::vector<Node> nodes(static_cast<size_t>(bw * bh));
-  nodes.reserve(nodes.size() * 2);  // merging adds at most one node per block
   std::vector<char> block_valid(static_cast<size_t>(bw * bh), 0);
   for (int by = 0; by < bh; ++by) {
     for (int bx = 0; bx < bw; ++bx) {
@@ -477,6 +484,8 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       Node& node = nodes[static_cast<size_t>(by * bw + bx)];
       node.m = m;
       node.fit = fit_node(m, &node.ns);
+      node.key = by * bw + bx;
+      node.CacheProducts();
       if (node.fit.mse > options.BlockMseThreshold(node.fit.centroid.z())) continue;
       block_valid[static_cast<size_t>(by * bw + bx)] = 1;
     }
@@ -542,7 +551,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       if (bx + 1 < bw && right_ok[static_cast<size_t>(i)]) node.nbrs.push_back(i + 1);
       if (by > 0 && down_ok[static_cast<size_t>(i - bw)]) node.nbrs.push_back(i - bw);
       if (by + 1 < bh && down_ok[static_cast<size_t>(i)]) node.nbrs.push_back(i + bw);
-      heap.push({node.fit.mse, i});
+      heap.push({node.fit.mse, node.key, i});
     }
   }
   result.init_ms = timer.ElapsedMs();
@@ -552,13 +561,17 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   const double cos_merge = std::cos(options.max_merge_angle_deg * M_PI / 180.0);
   std::vector<int> parent(nodes.size());
   std::iota(parent.begin(), parent.end(), 0);
-  std::vector<int> final_nodes;                 // nodes that became planes (block-level)
-  std::vector<int> seen(nodes.capacity(), -1);  // per node: the last merge that listed it
+  std::vector<int> final_nodes;  // slots of the nodes that became planes (block-level)
+  // A merged node takes the slot of the popped node a (its partner's slot dies): the neighbours
+  // of a keep their links, only the partner's few neighbours are relinked.
+  int next_key = static_cast<int>(nodes.size());
   while (!heap.empty()) {
     const HeapEntry top = heap.top();
     heap.pop();
     const int a = top.node;
-    if (!nodes[static_cast<size_t>(a)].alive) continue;
+    if (!nodes[static_cast<size_t>(a)].alive || nodes[static_cast<size_t>(a)].key != top.key) {
+      continue;
+    }
     // Candidate ranking by n^T C n with either node's normal: an upper bound on the merged
     // MSE (the smallest eigenvalue of C) that is tight for neighbours on the same plane and
     // ~30x cheaper than the eigenvalue; the winner is then tested with its exact MSE.
@@ -569,9 +582,9 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     double best_score = 1e300;
     const Node& node_a = nodes[static_cast<size_t>(a)];
     const Eigen::Vector3d na_normal = node_a.fit.normal;
-    double pa[6], pb[6];
-    Products(na_normal, pa);
-    const double quad_aa = node_a.m.Quad(pa), lin_aa = node_a.m.Lin(na_normal);
+    const double* pa = node_a.pp;
+    const double quad_aa = node_a.quad_own, lin_aa = node_a.lin_own;
+    int best_key = 0;
     for (const int b : node_a.nbrs) {
       const Node& nb = nodes[static_cast<size_t>(b)];
       const Eigen::Vector3d& nb_normal = nb.fit.normal;
@@ -579,12 +592,12 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       const double inv_n = 1.0 / (node_a.m.n + nb.m.n);
       const double la = (lin_aa + nb.m.Lin(na_normal)) * inv_n;
       const double score_a = (quad_aa + nb.m.Quad(pa)) * inv_n - la * la;
-      Products(nb_normal, pb);
-      const double lb = (node_a.m.Lin(nb_normal) + nb.m.Lin(nb_normal)) * inv_n;
-      const double score_b = (node_a.m.Quad(pb) + nb.m.Quad(pb)) * inv_n - lb * lb;
+      const double lb = (node_a.m.Lin(nb_normal) + nb.lin_own) * inv_n;
+      const double score_b = (node_a.m.Quad(nb.pp) + nb.quad_own) * inv_n - lb * lb;
       const double score = std::min(score_a, score_b);
-      if (score < best_score || (score == best_score && b < best)) {
+      if (score < best_score || (score == best_score && nb.key < best_key)) {
         best = b;
+        best_key = nb.key;
         best_score = score;
       }
     }
@@ -611,7 +624,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       auto& nb = nodes[static_cast<size_t>(best)].nbrs;
       na.erase(std::remove(na.begin(), na.end(), best), na.end());
       nb.erase(std::remove(nb.begin(), nb.end(), a), nb.end());
-      heap.push({nodes[static_cast<size_t>(a)].fit.mse, a});
+      heap.push({nodes[static_cast<size_t>(a)].fit.mse, nodes[static_cast<size_t>(a)].key, a});
       continue;
     }
     if (best < 0) {
@@ -626,31 +639,23 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
       na.nbrs.clear();
       continue;
     }
-    const int c = static_cast<int>(nodes.size());
-    Node merged;
-    merged.m = best_m;
-    merged.fit = best_fit;
-    merged.ns = best_ns;
-    // The union of the two neighbour lists without a and b, each node once (stamped with c; the
-    // order does not matter: the candidate scan breaks ties by id).
-    seen[static_cast<size_t>(a)] = seen[static_cast<size_t>(best)] = c;
-    for (const int src : {a, best}) {
-      for (const int x : nodes[static_cast<size_t>(src)].nbrs) {
-        if (seen[static_cast<size_t>(x)] == c) continue;
-        seen[static_cast<size_t>(x)] = c;
-        merged.nbrs.push_back(x);
-      }
+    // a becomes the union: its neighbours minus best, plus best's other neighbours, each once.
+    Node& na = nodes[static_cast<size_t>(a)];
+    Node& nb = nodes[static_cast<size_t>(best)];
+    na.m = best_m;
+    na.fit = best_fit;
+    na.ns = best_ns;
+    na.key = next_key++;
+    na.CacheProducts();
+    na.nbrs.erase(std::find(na.nbrs.begin(), na.nbrs.end(), best));
+    for (const int x : nb.nbrs) {
+      if (x == a) continue;
+      if (!Relink(nodes[static_cast<size_t>(x)].nbrs, best, a)) na.nbrs.push_back(x);
     }
-    for (const int x : merged.nbrs) Relink(nodes[static_cast<size_t>(x)].nbrs, a, best, c);
-    nodes[static_cast<size_t>(a)].alive = false;
-    nodes[static_cast<size_t>(best)].alive = false;
-    nodes[static_cast<size_t>(a)].nbrs.clear();
-    nodes[static_cast<size_t>(best)].nbrs.clear();
-    parent.push_back(c);
-    parent[static_cast<size_t>(a)] = c;
-    parent[static_cast<size_t>(best)] = c;
-    heap.push({merged.fit.mse, c});
-    nodes.push_back(std::move(merged));
+    nb.alive = false;
+    nb.nbrs.clear();
+    parent[static_cast<size_t>(best)] = a;
+    heap.push({na.fit.mse, na.key, a});
   }
   // Block -> plane (block-level).
   std::vector<int> root_plane(nodes.size(), -1);
