@@ -3,6 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numeric>
 #include <queue>
 
@@ -282,6 +284,40 @@ bool Relink(std::vector<int>& nbrs, int from, int to) {
   }
   *f = to;
   return false;
+}
+
+// Appends v * w + u to `queue` for every u of row v whose flag is set, in increasing u. The flags
+// are read 8 at a time: most pixels are not seeds.
+void QueueFlagged(const std::vector<unsigned char>& flags, int w, int v, std::vector<int>* queue) {
+  const unsigned char* fl = flags.data();
+  int u = 0;
+  for (; u + 8 <= w; u += 8) {
+    std::uint64_t word;
+    std::memcpy(&word, fl + u, sizeof(word));
+    if (word == 0) continue;
+    for (int t = u; t < u + 8; ++t) {
+      if (fl[t]) queue->push_back(v * w + t);
+    }
+  }
+  for (; u < w; ++u) {
+    if (fl[u]) queue->push_back(v * w + u);
+  }
+}
+
+// Flags the pixels of a row (labels `lab`; `up` and `down` the rows above and below, the row itself
+// at the image border) for which is_seed(k, left, right, up, down) holds: k the pixel's label, the
+// others its 4 neighbours' indices into the rows (the pixel itself beyond the image border). The
+// interior loop has no branch, so the compiler can vectorise it.
+template <typename IsSeed>
+void FlagRow(int w, const IsSeed& is_seed, std::vector<unsigned char>* flags) {
+  unsigned char* fl = flags->data();
+  if (w == 1) {
+    fl[0] = is_seed(0, 0, 0);
+    return;
+  }
+  fl[0] = is_seed(0, 0, 1);
+  for (int u = 1; u + 1 < w; ++u) fl[u] = is_seed(u, u - 1, u + 1);
+  fl[w - 1] = is_seed(w - 1, w - 2, w - 1);
 }
 
 // Per plane label: moments of its pixels' points (`all`, may be null) and, over the pixels inside
@@ -787,8 +823,6 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   }
   std::vector<int>& labels = ws.labels;
   labels.assign(static_cast<size_t>(w) * h, -1);
-  std::vector<unsigned char>& core = ws.core;
-  core.assign(static_cast<size_t>(w) * h, 0);
   // The pixels each plane is fitted to: its labelled pixels inside its block-level region (the
   // blocks that passed every block test and merged into it), so that the pixels grown beyond
   // (which only have to be within refine_k_sigma of the plane) cannot tilt it: a toy's belly
@@ -801,13 +835,12 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     region.bw = bw;
     region.bh = bh;
   }
-  auto fill_block = [&](int bx, int by, int k, bool is_core) {
+  auto fill_block = [&](int bx, int by, int k) {
     for (int v = by * bs; v < (by + 1) * bs; ++v) {
       for (int u = bx * bs; u < (bx + 1) * bs; ++u) {
         const size_t i = static_cast<size_t>(v) * w + u;
         if (zbuf[i] <= 0.f) continue;
         labels[i] = k;
-        core[i] = is_core;
       }
     }
   };
@@ -815,7 +848,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     for (int by = 0; by < bh; ++by) {
       for (int bx = 0; bx < bw; ++bx) {
         const int k = block_plane[static_cast<size_t>(by * bw + bx)];
-        if (k >= 0) fill_block(bx, by, k, true);
+        if (k >= 0) fill_block(bx, by, k);
       }
     }
   } else {
@@ -843,7 +876,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         const int k = block_plane[static_cast<size_t>(by * bw + bx)];
         if (k < 0) continue;
         if (block_core[static_cast<size_t>(by * bw + bx)] || !has_core[static_cast<size_t>(k)]) {
-          fill_block(bx, by, k, true);
+          fill_block(bx, by, k);
         }
       }
     }
@@ -904,18 +937,21 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     // The pixel's distance-to-plane threshold in units of k sigma_Z (see noise_factor).
     const bool refine_noise = options.refine_noise_along_normal;
     // Queues a row's plane pixels that touch another label (or none): the growth's seeds.
+    std::vector<unsigned char> flags(static_cast<size_t>(w));
     auto queue_border_row = [&](int v) {
       const int* lab = &labels[static_cast<size_t>(v) * w];
       // The rows above and below; the row itself at the image border (no neighbour there).
       const int* up = v > 0 ? lab - w : lab;
       const int* down = v + 1 < h ? lab + w : lab;
-      for (int u = 0; u < w; ++u) {
-        const int k = lab[u];
-        if (k < 0) continue;
-        const int left = u > 0 ? lab[u - 1] : k, right = u + 1 < w ? lab[u + 1] : k;
-        // Non-short-circuit: one branch per pixel, which is rarely taken (most are interior).
-        if ((left != k) | (right != k) | (up[u] != k) | (down[u] != k)) queue.push_back(v * w + u);
-      }
+      FlagRow(
+          w,
+          [&](int u, int l, int r) {
+            const int k = lab[u];
+            return static_cast<unsigned char>(
+                (k >= 0) & ((lab[l] != k) | (lab[r] != k) | (up[u] != k) | (down[u] != k)));
+          },
+          &flags);
+      QueueFlagged(flags, w, v, &queue);
     };
     for (int pass = 0; pass < 2; ++pass) {
       const float k_sigma = k_sigma0;
@@ -1070,19 +1106,26 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     std::vector<int>& queue = ws.queue;
     queue.clear();
     auto is_free = [](int label, float z) { return (label < 0) & (z > 0.f); };
+    std::vector<unsigned char> flags(static_cast<size_t>(w));
     for (int v = 0; v < h; ++v) {  // seeds: plane pixels next to an unlabelled valid pixel
       const size_t row = static_cast<size_t>(v) * w;
       const int* lab = &labels[row];
       const float* zr = &zbuf[row];
-      for (int u = 0; u < w; ++u) {
-        if (lab[u] < 0) continue;
-        // Non-short-circuit within each neighbour: one rarely taken branch per plane pixel.
-        const bool border = (u > 0 && is_free(lab[u - 1], zr[u - 1])) |
-                            (u + 1 < w && is_free(lab[u + 1], zr[u + 1])) |
-                            (v > 0 && is_free(lab[u - w], zr[u - w])) |
-                            (v + 1 < h && is_free(lab[u + w], zr[u + w]));
-        if (border) queue.push_back(v * w + u);
-      }
+      // The rows above and below; the row itself at the image border (a plane pixel: not free).
+      const size_t up = v > 0 ? row - w : row, down = v + 1 < h ? row + w : row;
+      const int* lab_up = &labels[up];
+      const int* lab_down = &labels[down];
+      const float* z_up = &zbuf[up];
+      const float* z_down = &zbuf[down];
+      FlagRow(
+          w,
+          [&](int u, int l, int r) {
+            return static_cast<unsigned char>(
+                (lab[u] >= 0) & (is_free(lab[l], zr[l]) | is_free(lab[r], zr[r]) |
+                                 is_free(lab_up[u], z_up[u]) | is_free(lab_down[u], z_down[u])));
+          },
+          &flags);
+      QueueFlagged(flags, w, v, &queue);
     }
     const float ks = static_cast<float>(options.support_k_sigma);
     for (size_t head = 0; head < queue.size(); ++head) {

@@ -143,7 +143,6 @@ struct PlaneResult {
 struct PlaneWorkspace {
   std::vector<float> z, best;
   std::vector<int> labels, queue;
-  std::vector<unsigned char> core;
 };
 
 // depth: CV_32FC1 in metres (0 / NaN / inf = invalid), already limited to the working range.
