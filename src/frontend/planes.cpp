@@ -564,8 +564,14 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     return std::fabs(f.nx * ray_x[static_cast<size_t>(u)] * z +
                      f.ny * ray_y[static_cast<size_t>(v)] * z + f.nz * z + f.d);
   };
-  auto discontinuous = [&](float a, float b) {
-    return std::fabs(a - b) > options.discontinuity.Threshold(std::min(a, b));
+  // Neighbouring depths further apart than DiscontinuityOptions::Threshold, in float
+  // (z (k 1.425e-3 z + relative)) and without a branch: it runs for every pixel pair of the blocks
+  // and of the growth.
+  const float disc_quad = static_cast<float>(options.discontinuity.k_sigma * DepthSigma(1.0));
+  const float disc_lin = static_cast<float>(options.discontinuity.relative);
+  auto discontinuous = [=](float a, float b) {
+    const float m = std::min(a, b);
+    return std::fabs(a - b) > m * (disc_quad * m + disc_lin);
   };
 
   const int bs = options.block_size;
@@ -583,28 +589,59 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
   std::vector<char> block_valid(static_cast<size_t>(bw * bh), 0);
   for (int by = 0; by < bh; ++by) {
     for (int bx = 0; bx < bw; ++bx) {
-      Moments m;
+      // Per column of the block (a lane), sums over its rows; the moments follow from them with
+      // x = rx z and y = ry z. The lane loops have no branch and no cross-lane sums, so they
+      // vectorise; the discontinuity tests run in float (DiscontinuityOptions::Threshold).
+      double cnt[64], s_z[64], s_zz[64], s_yz[64], s_yzz[64], s_yyzz[64];
+      for (int t = 0; t < bs; ++t) cnt[t] = s_z[t] = s_zz[t] = s_yz[t] = s_yzz[t] = s_yyzz[t] = 0.0;
       int missing = 0;
       bool broken = false;
-      for (int v = by * bs; v < (by + 1) * bs && !broken; ++v) {
-        for (int u = bx * bs; u < (bx + 1) * bs; ++u) {
-          const float z = z_at(u, v);
-          if (z <= 0.f) {
-            if (++missing > options.max_missing_per_block) {
-              broken = true;
-              break;
-            }
-            continue;
+      const int u0 = bx * bs;
+      for (int v = by * bs; v < (by + 1) * bs; ++v) {
+        const float* zr = &zbuf[static_cast<size_t>(v) * w + u0];
+        const double ry = ray_y[static_cast<size_t>(v)];
+        int row_missing = 0, disc = 0;
+        for (int t = 0; t < bs; ++t) {
+          const bool valid = zr[t] > 0.f;
+          row_missing += valid ? 0 : 1;
+          const double z = valid ? static_cast<double>(zr[t]) : 0.0;
+          const double zz = z * z;
+          cnt[t] += valid ? 1.0 : 0.0;
+          s_z[t] += z;
+          s_zz[t] += zz;
+          s_yz[t] += ry * z;
+          s_yzz[t] += ry * zz;
+          s_yyzz[t] += ry * ry * zz;
+        }
+        for (int t = 0; t + 1 < bs; ++t) {
+          disc |= (zr[t] > 0.f) & (zr[t + 1] > 0.f) & discontinuous(zr[t], zr[t + 1]);
+        }
+        if (v + 1 < (by + 1) * bs) {
+          const float* zn = zr + w;
+          for (int t = 0; t < bs; ++t) {
+            disc |= (zr[t] > 0.f) & (zn[t] > 0.f) & discontinuous(zr[t], zn[t]);
           }
-          if (u + 1 < (bx + 1) * bs && z_at(u + 1, v) > 0.f && discontinuous(z, z_at(u + 1, v))) {
-            broken = true;
-            break;
-          }
-          if (v + 1 < (by + 1) * bs && z_at(u, v + 1) > 0.f && discontinuous(z, z_at(u, v + 1))) {
-            broken = true;
-            break;
-          }
-          m.Add(ray_x[u] * z, ray_y[v] * z, z);
+        }
+        missing += row_missing;
+        if (disc || missing > options.max_missing_per_block) {
+          broken = true;
+          break;
+        }
+      }
+      Moments m;
+      if (!broken) {
+        for (int t = 0; t < bs; ++t) {
+          const double rx = ray_x[static_cast<size_t>(u0 + t)];
+          m.n += cnt[t];
+          m.sx += rx * s_z[t];
+          m.sy += s_yz[t];
+          m.sz += s_z[t];
+          m.sxx += rx * rx * s_zz[t];
+          m.sxy += rx * s_yzz[t];
+          m.sxz += rx * s_zz[t];
+          m.syy += s_yyzz[t];
+          m.syz += s_yzz[t];
+          m.szz += s_zz[t];
         }
       }
       if (broken || m.n < 3) continue;
