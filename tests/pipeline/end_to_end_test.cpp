@@ -3,10 +3,8 @@
 // Also: determinism under BA sync, and per-frame bad input that must not stop the run.
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
-#include <sstream>
 
 #include "core/error.h"
 #include "io/json.h"
@@ -22,6 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 using test::Bin;
+using test::CsvRows;
 using test::Eval;
 using test::RunOn;
 
@@ -161,21 +160,6 @@ TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
   EXPECT_EQ(obj["frames_with_history"].get<int>(), 20);
   EXPECT_LT(obj["ate_rmse_with_history_m"].get<double>(), 0.02);
   EXPECT_LT(obj["rot_rmse_with_history_deg"].get<double>(), 2.0);
-}
-
-// The data rows of a CSV file (its header skipped), each split at commas.
-std::vector<std::vector<std::string>> CsvRows(const fs::path& file) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(file);
-  EXPECT_TRUE(in.good()) << "cannot read " << file;
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    std::vector<std::string>& cells = rows.emplace_back();
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-  }
-  return rows;
 }
 
 // The per-frame pose errors of ground-truth object `gt_id` in RUN/metrics.objects.csv

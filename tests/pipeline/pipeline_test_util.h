@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -32,6 +34,21 @@ inline RunSummary RunOn(const std::filesystem::path& seq, const std::filesystem:
   ro.pipeline = rc.options;
   ro.progress = false;
   return RunPipeline(Sequence::Open(seq), ro);
+}
+
+// The data rows of a CSV file (its header skipped), each split at commas.
+inline std::vector<std::vector<std::string>> CsvRows(const std::filesystem::path& file) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(file);
+  EXPECT_TRUE(in.good()) << "cannot read " << file;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string>& cells = rows.emplace_back();
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+  }
+  return rows;
 }
 
 // Scores RUN against SEQ with `jointrecon eval` (expects exit 0) and returns metrics.json.

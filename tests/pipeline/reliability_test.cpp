@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/core/utility.hpp>
-#include <sstream>
 
 #include "core/error.h"
 #include "io/json.h"
@@ -31,14 +30,7 @@ using test::RunOn;
 // The status column of frames.csv (frame, timestamp, status, ...), one entry per frame.
 std::vector<std::string> Statuses(const fs::path& run) {
   std::vector<std::string> out;
-  std::istringstream in(test::ReadFile(run / "frames.csv"));
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> cols;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cols.push_back(c);
+  for (const auto& cols : test::CsvRows(run / "frames.csv")) {
     out.push_back(cols.size() > 2 ? cols[2] : "");
   }
   return out;
