@@ -564,15 +564,7 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
     return std::fabs(f.nx * ray_x[static_cast<size_t>(u)] * z +
                      f.ny * ray_y[static_cast<size_t>(v)] * z + f.nz * z + f.d);
   };
-  // Neighbouring depths further apart than DiscontinuityOptions::Threshold, in float
-  // (z (k 1.425e-3 z + relative)) and without a branch: it runs for every pixel pair of the blocks
-  // and of the growth.
-  const float disc_quad = static_cast<float>(options.discontinuity.k_sigma * DepthSigma(1.0));
-  const float disc_lin = static_cast<float>(options.discontinuity.relative);
-  auto discontinuous = [=](float a, float b) {
-    const float m = std::min(a, b);
-    return std::fabs(a - b) > m * (disc_quad * m + disc_lin);
-  };
+  const DepthStepTest discontinuous(options.discontinuity);
 
   const int bs = options.block_size;
   const double bend_k = options.block_bend_k_sigma;
