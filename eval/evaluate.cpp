@@ -980,9 +980,12 @@ class Evaluator {
     Json r = {
         {"frames", nullptr},           {"fps", nullptr},         {"ms_per_frame_median", nullptr},
         {"ms_per_frame_p95", nullptr}, {"peak_rss_mb", nullptr}, {"stages", nullptr}};
-    if (run_.runtime && run_.runtime->contains("peak_rss_mb") &&
-        (*run_.runtime)["peak_rss_mb"].is_number()) {
-      r["peak_rss_mb"] = (*run_.runtime)["peak_rss_mb"];
+    // From runtime.json when recorded: peak memory, and the host probe of the run (how fast the
+    // host was around it: compare scales run times by it, docs/batch.md).
+    for (const char* key : {"peak_rss_mb", "host_probe_ms", "host_probe_version"}) {
+      if (run_.runtime && run_.runtime->contains(key) && (*run_.runtime)[key].is_number()) {
+        r[key] = (*run_.runtime)[key];
+      }
     }
     if (!run_.timings || run_.timings->total_ms.empty()) {
       Warn("timings.csv missing or empty: runtime metrics are null");

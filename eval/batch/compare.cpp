@@ -105,6 +105,9 @@ Tolerances Tolerances::Load(const fs::path& file) {
              ": expected \"lower\" or \"higher\"");
     rule.better = better == "lower" ? -1 : 1;
     rule.runtime = r.Bool("runtime", false);
+    rule.host_scaled = r.Bool("host_scaled", false);
+    JR_CHECK(!rule.host_scaled || rule.runtime, r.Where("host_scaled"),
+             ": only a runtime metric can be host_scaled");
     r.String("comment", "");
     r.Finish();
     t.rules.push_back(rule);
@@ -142,20 +145,35 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
     auto it = n.find(key);
     if (it == n.end()) {
       add({key, "row", "present", "missing", 0, Verdict::kOnlyBase, true,
-           "the run is missing from NEW"});
+           "the run is missing from NEW", 1.0, ""});
       continue;
     }
     ++res.pairs;
     const Reduced& nr = it->second;
     if (br.ok && !nr.ok) {
-      add({key, "status", "ok", "failed", 0, Verdict::kWorse, true,
-           "the run failed: " + nr.reason});
+      add({key, "status", "ok", "failed", 0, Verdict::kWorse, true, "the run failed: " + nr.reason,
+           1.0, ""});
       continue;
     }
     if (!br.ok) {
       add({key, "status", "failed", nr.ok ? "ok" : "failed", 0,
-           nr.ok ? Verdict::kBetter : Verdict::kSame, false, ""});
+           nr.ok ? Verdict::kBetter : Verdict::kSame, false, "", 1.0, ""});
       continue;
+    }
+    // NEW's host speed relative to BASE's (< 1: NEW ran on a slower host), from the two pairs'
+    // host probes (medians over repeats, as the metrics); 0 when they cannot be compared.
+    double speed = 0.0;
+    if (opt.host_scaling) {
+      const auto probe = [](const Reduced& r, const char* key) {
+        const auto it = r.numbers.find(key);
+        return it == r.numbers.end() ? 0.0 : it->second;
+      };
+      const double pb = probe(br, "runtime.host_probe_ms"), pn = probe(nr, "runtime.host_probe_ms");
+      if (pb > 0 && pn > 0 &&
+          probe(br, "runtime.host_probe_version") == probe(nr, "runtime.host_probe_version")) {
+        speed = pb / pn;
+        ++res.host_scaled_pairs;
+      }
     }
     std::set<std::string> names;
     for (const auto& [m, v] : br.numbers) names.insert(m);
@@ -164,7 +182,7 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
       const ToleranceRule* rule = tol.Find(m);
       const bool gated = rule && (opt.runtime || !rule->runtime);
       auto bv = br.numbers.find(m), nv = nr.numbers.find(m);
-      CompareEntry e{key, m, "", "", 0, Verdict::kSame, false, ""};
+      CompareEntry e{key, m, "", "", 0, Verdict::kSame, false, "", 1.0, ""};
       if (bv == br.numbers.end()) {
         e.base = br.nulls.count(m) ? "null" : "-";
         e.next = Text(nv->second);
@@ -181,8 +199,15 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
         add(e);
         continue;
       }
-      e.next = Text(nv->second);
-      e.delta = nv->second - bv->second;
+      double next_value = nv->second;
+      if (rule && rule->host_scaled && speed > 0) {
+        // A time on a host `speed` times as fast takes `speed` times as long; a rate the inverse.
+        e.host_scale = rule->better < 0 ? speed : 1.0 / speed;
+        e.next_raw = Text(next_value);
+        next_value *= e.host_scale;
+      }
+      e.next = Text(next_value);
+      e.delta = next_value - bv->second;
       if (!rule) {
         e.verdict = e.delta == 0 ? Verdict::kSame : Verdict::kChanged;
         add(e);
@@ -202,13 +227,18 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
         why << (rule->better < 0 ? "rose" : "fell") << " by " << Text(std::abs(e.delta))
             << " > tolerance " << Text(allowed) << " (abs " << Text(rule->abs) << " + rel "
             << Text(rule->rel) << " x |base|, rule \"" << rule->pattern << "\")";
+        if (e.host_scale != 1.0) {
+          why << "; NEW is its raw " << e.next_raw << " x " << Text(e.host_scale)
+              << " for the host probes";
+        }
         e.why = why.str();
       }
       add(e);
     }
   }
   for (const auto& [key, nr] : n) {
-    if (!b.count(key)) add({key, "row", "missing", "present", 0, Verdict::kOnlyNew, false, ""});
+    if (!b.count(key))
+      add({key, "row", "missing", "present", 0, Verdict::kOnlyNew, false, "", 1.0, ""});
   }
   return res;
 }
@@ -237,6 +267,10 @@ std::string FormatCompare(const CompareResult& r, bool all) {
                   e.pair.c_str());
     os << line;
     if (e.regression) os << "          " << e.why << "\n";
+  }
+  if (r.host_scaled_pairs > 0) {
+    os << "host_scaled run times of " << r.host_scaled_pairs << " of " << r.pairs
+       << " pairs are scaled by the ratio of their host probes (runtime.host_probe_ms)\n";
   }
   os << r.pairs << " paired runs: " << r.better << " better, " << r.worse << " worse, " << r.same
      << " same (gated metrics); " << r.regressions << " regression"

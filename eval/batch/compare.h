@@ -16,6 +16,10 @@ struct ToleranceRule {
   double rel = 0;        // allowed change as a fraction of |base|
   int better = 0;        // -1: lower is better, +1: higher is better
   bool runtime = false;  // a timing metric (skipped by --no-runtime)
+  // A time (better lower) or rate (better higher) that scales with the host's speed: compared
+  // after scaling NEW by the ratio of the two runs' host probes (runtime.host_probe_ms,
+  // core/host_probe.h) when both rows have one of the same version.
+  bool host_scaled = false;
 };
 
 struct Tolerances {
@@ -37,15 +41,21 @@ struct CompareEntry {
   Verdict verdict = Verdict::kSame;
   bool regression = false;
   std::string why;  // for regressions: the tolerance that was exceeded
+  // next / its raw value: the host scaling of a host_scaled metric (1 = not scaled), and the
+  // value before scaling.
+  double host_scale = 1.0;
+  std::string next_raw;
 };
 
 struct CompareOptions {
-  bool runtime = true;  // false: timing rules are not gated (different machines)
+  bool runtime = true;       // false: timing rules are not gated (different machines)
+  bool host_scaling = true;  // false: host_scaled rules compare the raw values
 };
 
 struct CompareResult {
   std::vector<CompareEntry> entries;
   int pairs = 0, regressions = 0, better = 0, worse = 0, same = 0;
+  int host_scaled_pairs = 0;  // pairs whose run times were scaled by their host probes
 };
 
 CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vector<ResultRow>& next,

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/host_probe.h"
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/timer.h"
@@ -96,6 +97,9 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   std::map<MapId, std::vector<StampedPose>> objects;
   std::map<int, StampedPose> camera_of_frame;  // frame -> world_from_camera, localised frames
   RunSummary sum;
+  // How fast the host is around this run (core/host_probe.h): before and after the frames, so
+  // that `jointrecon compare` can tell a slower pipeline from a slower host.
+  const double probe_before_ms = HostProbeMs(5, HostProbeThreads());
   Progress progress("run", n, ro.progress);
   for (int i = 0; i < n; ++i) {
     const double ts = seq.frame(i).timestamp;
@@ -152,6 +156,7 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   for (const std::string& e : pipe.Finish()) {
     if (ro.progress) LogInfo(e);
   }
+  const double probe_after_ms = HostProbeMs(5, HostProbeThreads());
 
   WriteFileAtomic(dir / "frames.csv", frames_csv.str());
   std::vector<StampedPose> camera;  // in frame order
@@ -210,8 +215,13 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   sum.maps = static_cast<int>(pipe.maps().size());
   sum.wall_time_s = wall.ElapsedMs() / 1000.0;
   sum.peak_rss_mb = PeakRssMb();
-  WriteFileAtomic(dir / "runtime.json", DumpJson(Json{{"peak_rss_mb", sum.peak_rss_mb},
-                                                      {"wall_time_s", sum.wall_time_s}}));
+  WriteFileAtomic(dir / "runtime.json",
+                  DumpJson(Json{{"peak_rss_mb", sum.peak_rss_mb},
+                                {"wall_time_s", sum.wall_time_s},
+                                {"host_probe_ms", 0.5 * (probe_before_ms + probe_after_ms)},
+                                {"host_probe_ms_before", probe_before_ms},
+                                {"host_probe_ms_after", probe_after_ms},
+                                {"host_probe_version", kHostProbeVersion}}));
   staged.Commit();
   return sum;
 }

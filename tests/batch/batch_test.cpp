@@ -473,9 +473,9 @@ ResultRow Row(const std::string& seq, double ratio, double ate, double fps, int 
 
 batch::Tolerances TestTolerances() {
   batch::Tolerances t;
-  t.rules.push_back({"camera.ate_rmse_m", 0.002, 0.1, -1, false});
-  t.rules.push_back({"objects.*.f1", 0.01, 0, +1, false});
-  t.rules.push_back({"runtime.fps", 0, 0.2, +1, true});
+  t.rules.push_back({"camera.ate_rmse_m", 0.002, 0.1, -1, false, false});
+  t.rules.push_back({"objects.*.f1", 0.01, 0, +1, false, false});
+  t.rules.push_back({"runtime.fps", 0, 0.2, +1, true, false});
   return t;
 }
 
@@ -523,6 +523,51 @@ TEST(Compare, FailedAndMissingRunsAreRegressionsRuntimeUsesTheMedian) {
   next = base;
   next[3].metrics["camera.ate_rmse_m"] = nullptr;  // no longer scored
   EXPECT_EQ(batch::CompareResults(base, next, TestTolerances()).regressions, 1);
+}
+
+TEST(Compare, HostScaledRunTimesFollowTheHostProbe) {
+  batch::Tolerances tol = TestTolerances();
+  tol.rules[2].host_scaled = true;  // runtime.fps
+  tol.rules.push_back({"runtime.ms_per_frame_median", 0, 0.2, -1, true, true});
+  auto row = [](double fps, double probe_ms) {
+    ResultRow r = Row("a", 0.3, 0.01, fps);
+    r.metrics["runtime.ms_per_frame_median"] = 1000.0 / fps;
+    r.metrics["runtime.host_probe_ms"] = probe_ms;
+    r.metrics["runtime.host_probe_version"] = 1;
+    return r;
+  };
+  const std::vector<ResultRow> base = {row(10, 15)};
+  // The host 1.5x slower (probe 15 -> 22.5 ms) and the runs 1.5x slower: the same code.
+  std::vector<ResultRow> slow_host = {row(10 / 1.5, 22.5)};
+  auto r = batch::CompareResults(base, slow_host, tol);
+  EXPECT_EQ(r.regressions, 0) << batch::FormatCompare(r, true);
+  EXPECT_EQ(r.host_scaled_pairs, 1);
+  // Unscaled, the same rows are two regressions (fps -33%, ms +50%).
+  batch::CompareOptions raw;
+  raw.host_scaling = false;
+  EXPECT_EQ(batch::CompareResults(base, slow_host, tol, raw).regressions, 2);
+  // The same host and 1.5x slower runs: a regression of the code, named with its scaling.
+  r = batch::CompareResults(base, {row(10 / 1.5, 15)}, tol);
+  EXPECT_EQ(r.regressions, 2);
+  // A faster host does not hide a slower pipeline: probe 15 -> 10 ms, fps 10 -> 9.
+  r = batch::CompareResults(base, {row(9, 10)}, tol);
+  EXPECT_EQ(r.regressions, 2) << batch::FormatCompare(r, true);
+  const std::string table = batch::FormatCompare(r, false);
+  EXPECT_NE(table.find("raw 9 x 0.666667"), std::string::npos) << table;
+  // Probes of another version, or a row without one: raw values.
+  std::vector<ResultRow> other = {row(10 / 1.5, 22.5)};
+  other[0].metrics["runtime.host_probe_version"] = 2;
+  r = batch::CompareResults(base, other, tol);
+  EXPECT_EQ(r.host_scaled_pairs, 0);
+  EXPECT_EQ(r.regressions, 2);
+  other[0].metrics.erase("runtime.host_probe_version");
+  other[0].metrics.erase("runtime.host_probe_ms");
+  EXPECT_EQ(batch::CompareResults(base, other, tol).regressions, 2);
+  // Only runtime rules may be host_scaled.
+  test::TempDir tmp;
+  test::WriteFile(tmp / "t.json",
+                  R"({"metrics": {"a.b": {"rel": 0.1, "better": "lower", "host_scaled": true}}})");
+  EXPECT_THROW(batch::Tolerances::Load(tmp / "t.json"), Error);
 }
 
 TEST(Compare, TolerancePatternsAndStrictFile) {

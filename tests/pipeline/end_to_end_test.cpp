@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
+#include "core/host_probe.h"
 #include "io/json.h"
 #include "io/sequence.h"
 #include "pipeline/config.h"
@@ -66,6 +67,11 @@ TEST_F(EndToEnd, StaticOnlyHasNoObjectMapAndSmallAte) {
   EXPECT_GE(m["camera"]["coverage"].get<double>(), 1.0);
   EXPECT_EQ(m["maps"].size(), 1u);
   EXPECT_LT(m["maps"][0]["contamination"].get<double>(), 0.01);
+  // The host probe around the run (core/host_probe.h) reaches the runtime metrics.
+  const Json rt = LoadJsonFile(run / "runtime.json");
+  EXPECT_GT(rt["host_probe_ms"].get<double>(), 0.0);
+  EXPECT_EQ(m["runtime"]["host_probe_ms"], rt["host_probe_ms"]);
+  EXPECT_EQ(m["runtime"]["host_probe_version"], kHostProbeVersion);
 }
 
 TEST_F(EndToEnd, SyncRunsAreByteIdenticalExceptTimings) {
