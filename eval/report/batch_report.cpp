@@ -2,6 +2,7 @@
 // against a baseline batch when one is given (docs/report.md).
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <set>
 #include <sstream>
 
@@ -56,10 +57,7 @@ std::vector<Json> LoadRows(const fs::path& where, std::vector<std::string>* warn
   while (std::getline(in, line)) {
     ++lineno;
     if (Trim(line).empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
+    std::vector<std::string> cells = SplitCsvRecord(line);  // results.csv quotes its text
     if (names.empty()) {
       names = cells;
       continue;
@@ -69,7 +67,17 @@ std::vector<Json> LoadRows(const fs::path& where, std::vector<std::string>* warn
       const std::string v = i < cells.size() ? cells[i] : "";
       double d;
       if (ParseDouble(Trim(v), &d)) {
-        row[names[i]] = d;
+        // Whole numbers as integers, as results.jsonl has them (a seed pairs by its JSON text).
+        const bool whole = std::floor(d) == d && std::fabs(d) < 9e15;
+        row[names[i]] = whole ? Json(static_cast<int64_t>(d)) : Json(d);
+      } else if (names[i] == "overrides" && !v.empty()) {
+        // The grid point as JSON text, so that rows pair as those of results.jsonl do.
+        try {
+          row[names[i]] = ParseJsonText(v, p.string() + ":" + std::to_string(lineno));
+        } catch (const Error& e) {
+          warnings->push_back(e.what());
+          row[names[i]] = v;
+        }
       } else {
         row[names[i]] = v;
       }

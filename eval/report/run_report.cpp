@@ -38,11 +38,7 @@ std::map<std::string, std::vector<std::string>> CsvColumns(const std::string& te
   std::vector<std::string> names;
   while (std::getline(in, line)) {
     if (Trim(line).empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    if (!line.empty() && line.back() == ',') cells.push_back("");
+    std::vector<std::string> cells = SplitCsvRecord(line);
     if (names.empty()) {
       names = cells;
       continue;

@@ -206,6 +206,36 @@ TEST(BatchReport, SortableTableColouredAgainstBaseline) {
   ExpectValidImages(tmp / "out", html, 0);
 }
 
+// Without results.jsonl the report reads results.csv, whose text fields are quoted (the
+// overrides, a JSON object with commas inside): they are unquoted, and the overrides pair rows
+// with the baseline's results.jsonl as the JSON rows do.
+TEST(BatchReport, ReadsQuotedResultsCsv) {
+  test::TempDir tmp;
+  fs::create_directories(tmp / "new");
+  fs::create_directories(tmp / "base");
+  test::WriteFile(tmp / "new" / "results.csv",
+                  "id,sequence,overrides,seed,status,camera.ate_rmse_m\n"
+                  "a-x,\"seq_a\",\"{\"\"p.q\"\":1,\"\"r\"\":2}\",1,\"ok\",0.02\n");
+  test::WriteFile(tmp / "base" / "results.jsonl", Json{{"id", "a-x"},
+                                                       {"sequence", "seq_a"},
+                                                       {"overrides", {{"p.q", 1}, {"r", 2}}},
+                                                       {"seed", 1},
+                                                       {"status", "ok"},
+                                                       {"camera", {{"ate_rmse_m", 0.01}}}}
+                                                          .dump() +
+                                                      "\n");
+  report::BatchReportOptions o;
+  o.baseline = tmp / "base";
+  o.python = "/nonexistent/python";
+  const auto res = report::WriteBatchReport(tmp / "new", tmp / "out", o);
+  EXPECT_TRUE(res.warnings.empty());
+  const std::string html = test::ReadFile(tmp / "out" / "index.html");
+  EXPECT_NE(html.find("seq_a"), std::string::npos);
+  EXPECT_EQ(html.find("&quot;seq_a"), std::string::npos) << "the CSV quotes are not part of it";
+  // Paired with the baseline row: its ATE doubled, one cell coloured worse.
+  EXPECT_NE(html.find("class=\"worse\""), std::string::npos) << html;
+}
+
 // The end-to-end benchmark's JSON (bench_pipeline --benchmark_out) becomes a table in the batch
 // report: one row per benchmark, its label, fps and the *_ms counters; a file that is not a
 // benchmark file is listed as missing instead of failing the report.
