@@ -370,7 +370,8 @@ void AccumulateLabelsPerPixel(const std::vector<int>& labels, const std::vector<
 // per row only sums of z, z^2, rx z, rx z^2, rx^2 z^2 and of sigma_Z^2, sigma_Z^2 rx,
 // sigma_Z^2 rx^2 are needed, ry is applied once per block row). The other labelled pixels (outside
 // their plane's region) go to `all` and `sigma2` one by one. The same sums as the per-pixel loop
-// up to rounding, about 3x faster (a plane's moments are no longer loaded and stored per pixel).
+// up to rounding, with a plane's moments no longer loaded and stored per pixel (the refine phase,
+// which runs it twice, went from 15.8 to 12.2 ms: docs/performance.md).
 void AccumulateLabelsBlocked(const std::vector<int>& labels, const std::vector<float>& zbuf,
                              const std::vector<float>& ray_x, const std::vector<float>& ray_y,
                              int w, int h, const Region& region, std::vector<Moments>* all,
