@@ -30,6 +30,7 @@
 
 #include "bench/tuned_main.h"
 #include "core/fs.h"
+#include "core/host_probe.h"
 #include "core/strings.h"
 #include "core/timer.h"
 #include "frontend/depth_util.h"
@@ -143,6 +144,9 @@ void BM_Pipeline(benchmark::State& state) {
   std::vector<double> frame_ms, finish_ms;
   int64_t processed = 0;
   double cpu_s = 0.0, rss_growth = 0.0;
+  // How fast the host is around this benchmark (core/host_probe.h, outside the timed loop):
+  // scripts/perf-gate.py scales fps by it, as `jointrecon compare` does for runs.
+  const double probe_before_ms = jr::HostProbeMs(5, jr::HostProbeThreads());
   for (auto _ : state) {
     const double rss0 = RssMb(), cpu0 = CpuSeconds();
     jr::Pipeline pipe(rc.options, intr, &vocab, 0);
@@ -163,6 +167,7 @@ void BM_Pipeline(benchmark::State& state) {
     finish_ms.push_back(finish.ElapsedMs());
     cpu_s += CpuSeconds() - cpu0;
   }
+  const double probe_after_ms = jr::HostProbeMs(5, jr::HostProbeThreads());
   cv::setNumThreads(threads_before);
   state.SetLabel(scene +
                  (preset == 1   ? " fast"
@@ -177,6 +182,8 @@ void BM_Pipeline(benchmark::State& state) {
   state.counters["frame_p95_ms"] = Percentile(frame_ms, 0.95);
   state.counters["cpu_ms_per_frame"] = 1000.0 * cpu_s / n;
   state.counters["rss_growth_mb"] = rss_growth;
+  state.counters["host_probe_ms"] = 0.5 * (probe_before_ms + probe_after_ms);
+  state.counters["host_probe_version"] = jr::kHostProbeVersion;
   // Pipeline::Finish(): waiting for a running async BA, then the final BA of every map.
   state.counters["finish_ms"] = Percentile(finish_ms, 0.5);
   for (const auto& [name, v] : stage_ms) {

@@ -605,6 +605,37 @@ TEST_F(Batch, CompareCliExitsZeroOnSelfAndOneOnAWorsenedCopy) {
   EXPECT_NE(out.find("regression: camera.ate_rmse_m of seqB"), std::string::npos) << out;
 }
 
+// scripts/perf-gate.py (the nightly's end-to-end benchmark gate) scales fps by the benchmarks'
+// host probes when both files have them, like compare.
+TEST(PerfGate, HostProbesScaleFpsAndRawFallsBack) {
+  test::TempDir tmp;
+  auto bench = [](double fps, double probe_ms) {
+    Json b = {{"name", "BM_Pipeline/0/0/0/2"}, {"fps", fps}};
+    if (probe_ms > 0) {
+      b["host_probe_ms"] = probe_ms;
+      b["host_probe_version"] = 1;
+    }
+    return Json{{"context", {{"date", "d"}}}, {"benchmarks", Json::array({b})}}.dump();
+  };
+  const fs::path base = tmp / "base.json", next = tmp / "new.json";
+  test::WriteFile(base, bench(5.0, 20.0));
+  const std::string gate = "/usr/bin/python3 " +
+                           (test::SourceDir() / "scripts" / "perf-gate.py").string() + " " +
+                           base.string() + " " + next.string();
+  std::string out;
+  // Half the fps on a host half as fast: the same code.
+  test::WriteFile(next, bench(2.5, 40.0));
+  EXPECT_EQ(test::RunCommand(gate, &out), 0) << out;
+  EXPECT_EQ(test::RunCommand(gate + " --no-host-scaling", &out), 1) << out;
+  // Half the fps on the same host: slower code.
+  test::WriteFile(next, bench(2.5, 20.0));
+  EXPECT_EQ(test::RunCommand(gate, &out), 1) << out;
+  EXPECT_NE(out.find("SLOWER"), std::string::npos) << out;
+  // No probe in NEW: raw counters.
+  test::WriteFile(next, bench(2.5, 0));
+  EXPECT_EQ(test::RunCommand(gate, &out), 1) << out;
+}
+
 }  // namespace
 }  // namespace jr
 
