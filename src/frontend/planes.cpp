@@ -1011,20 +1011,16 @@ PlaneResult ExtractPlanes(const cv::Mat& depth, const Intrinsics& intrinsics,
         int* lab = &labels[row];
         const float* zr = &zbuf[row];
         float* br = &best[row];
-        // Per run of one label, so that the run's loop has no branch and vectorises; the terms
-        // of `distance` in its order (the same rounding).
-        const float ry = ray_y[static_cast<size_t>(v)];
+        // Per run of one label, so that the run's loop has no branch and vectorises.
         for (int u = 0; u < w;) {
           const int k = lab[u];
           int end = u + 1;
           while (end < w && lab[end] == k) ++end;
           if (k >= 0) {
             const PlaneF f = planes_f[static_cast<size_t>(k)];
-            const float fy = f.ny * ry;
             for (int t = u; t < end; ++t) {
               const float z = zr[t];
-              const float dist =
-                  std::fabs(f.nx * ray_x[static_cast<size_t>(t)] * z + fy * z + f.nz * z + f.d);
+              const float dist = distance(f, t, v, z);
               const bool out = dist > k_sigma * static_cast<float>(DepthSigma(z));
               lab[t] = out ? -1 : k;
               br[t] = out ? 1e30f : dist;
