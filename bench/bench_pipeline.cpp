@@ -146,7 +146,7 @@ void BM_Pipeline(benchmark::State& state) {
   double cpu_s = 0.0, rss_growth = 0.0;
   // How fast the host is around this benchmark (core/host_probe.h, outside the timed loop):
   // scripts/perf-gate.py scales fps by it, as `jointrecon compare` does for runs.
-  const double probe_before_ms = jr::HostProbeMs(5, jr::HostProbeThreads());
+  const double probe_before_ms = jr::HostProbeDefaultMs();
   for (auto _ : state) {
     const double rss0 = RssMb(), cpu0 = CpuSeconds();
     jr::Pipeline pipe(rc.options, intr, &vocab, 0);
@@ -167,7 +167,7 @@ void BM_Pipeline(benchmark::State& state) {
     finish_ms.push_back(finish.ElapsedMs());
     cpu_s += CpuSeconds() - cpu0;
   }
-  const double probe_after_ms = jr::HostProbeMs(5, jr::HostProbeThreads());
+  const double probe_after_ms = jr::HostProbeDefaultMs();
   cv::setNumThreads(threads_before);
   state.SetLabel(scene +
                  (preset == 1   ? " fast"

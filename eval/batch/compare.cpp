@@ -131,6 +131,20 @@ const ToleranceRule* Tolerances::Find(const std::string& metric) const {
   return best;
 }
 
+// An entry without a delta or host scaling (those are set where a number is compared).
+static CompareEntry Entry(const std::string& pair, const std::string& metric, std::string base,
+                          std::string next, Verdict verdict, bool regression, std::string why) {
+  CompareEntry e;
+  e.pair = pair;
+  e.metric = metric;
+  e.base = std::move(base);
+  e.next = std::move(next);
+  e.verdict = verdict;
+  e.regression = regression;
+  e.why = std::move(why);
+  return e;
+}
+
 CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vector<ResultRow>& next,
                              const Tolerances& tol, const CompareOptions& opt) {
   const auto b = Reduce(base), n = Reduce(next);
@@ -144,20 +158,20 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
   for (const auto& [key, br] : b) {
     auto it = n.find(key);
     if (it == n.end()) {
-      add({key, "row", "present", "missing", 0, Verdict::kOnlyBase, true,
-           "the run is missing from NEW", 1.0, ""});
+      add(Entry(key, "row", "present", "missing", Verdict::kOnlyBase, true,
+                "the run is missing from NEW"));
       continue;
     }
     ++res.pairs;
     const Reduced& nr = it->second;
     if (br.ok && !nr.ok) {
-      add({key, "status", "ok", "failed", 0, Verdict::kWorse, true, "the run failed: " + nr.reason,
-           1.0, ""});
+      add(Entry(key, "status", "ok", "failed", Verdict::kWorse, true,
+                "the run failed: " + nr.reason));
       continue;
     }
     if (!br.ok) {
-      add({key, "status", "failed", nr.ok ? "ok" : "failed", 0,
-           nr.ok ? Verdict::kBetter : Verdict::kSame, false, "", 1.0, ""});
+      add(Entry(key, "status", "failed", nr.ok ? "ok" : "failed",
+                nr.ok ? Verdict::kBetter : Verdict::kSame, false, ""));
       continue;
     }
     // NEW's host speed relative to BASE's (< 1: NEW ran on a slower host), from the two pairs'
@@ -182,7 +196,7 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
       const ToleranceRule* rule = tol.Find(m);
       const bool gated = rule && (opt.runtime || !rule->runtime);
       auto bv = br.numbers.find(m), nv = nr.numbers.find(m);
-      CompareEntry e{key, m, "", "", 0, Verdict::kSame, false, "", 1.0, ""};
+      CompareEntry e = Entry(key, m, "", "", Verdict::kSame, false, "");
       if (bv == br.numbers.end()) {
         e.base = br.nulls.count(m) ? "null" : "-";
         e.next = Text(nv->second);
@@ -237,8 +251,7 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
     }
   }
   for (const auto& [key, nr] : n) {
-    if (!b.count(key))
-      add({key, "row", "missing", "present", 0, Verdict::kOnlyNew, false, "", 1.0, ""});
+    if (!b.count(key)) add(Entry(key, "row", "missing", "present", Verdict::kOnlyNew, false, ""));
   }
   return res;
 }

@@ -82,4 +82,6 @@ int HostProbeThreads() {
   return n == 0 ? 1 : static_cast<int>(std::min(n, 8u));
 }
 
+double HostProbeDefaultMs() { return HostProbeMs(5, HostProbeThreads()); }
+
 }  // namespace jr

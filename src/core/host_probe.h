@@ -20,4 +20,8 @@ double HostProbeMs(int repeats, int threads);
 // The probe's default thread count: the host's hardware threads (1 when unknown, at most 8).
 int HostProbeThreads();
 
+// The probe as `jointrecon run` and bench_pipeline take it, before and after their frames:
+// HostProbeMs(5, HostProbeThreads()), about 70 ms on that VM.
+double HostProbeDefaultMs();
+
 }  // namespace jr

@@ -99,7 +99,7 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   RunSummary sum;
   // How fast the host is around this run (core/host_probe.h): before and after the frames, so
   // that `jointrecon compare` can tell a slower pipeline from a slower host.
-  const double probe_before_ms = HostProbeMs(5, HostProbeThreads());
+  const double probe_before_ms = HostProbeDefaultMs();
   Progress progress("run", n, ro.progress);
   for (int i = 0; i < n; ++i) {
     const double ts = seq.frame(i).timestamp;
@@ -156,7 +156,7 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   for (const std::string& e : pipe.Finish()) {
     if (ro.progress) LogInfo(e);
   }
-  const double probe_after_ms = HostProbeMs(5, HostProbeThreads());
+  const double probe_after_ms = HostProbeDefaultMs();
 
   WriteFileAtomic(dir / "frames.csv", frames_csv.str());
   std::vector<StampedPose> camera;  // in frame order
