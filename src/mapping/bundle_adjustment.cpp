@@ -2,6 +2,10 @@
 
 #include <ceres/ceres.h>
 #include <ceres/manifold.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <array>
 #include <unordered_map>
@@ -23,6 +27,9 @@ void BundleAdjustmentOptions::Check() const {
   JR_CHECK(normal_sigma > 0, "ba.normal_sigma must be > 0");
   JR_CHECK(offset_sigma_m > 0, "ba.offset_sigma_m must be > 0");
   JR_CHECK(min_keyframes >= 2, "ba.min_keyframes must be >= 2");
+  JR_CHECK(
+      async_priority == "idle" || async_priority == "low" || async_priority == "normal",
+      "ba.async_priority must be \"idle\", \"low\" or \"normal\", got \"" + async_priority + "\"");
 }
 
 namespace {
@@ -287,13 +294,39 @@ bool AsyncBundleAdjuster::busy() const {
   return running_ || job_ != nullptr;
 }
 
+bool AsyncBundleAdjuster::priority_applied() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return priority_applied_;
+}
+
 void AsyncBundleAdjuster::Wait() {
   std::unique_lock<std::mutex> lock(mutex_);
   cv_.wait(lock, [this] { return !running_ && !job_; });
 }
 
+// Sets the calling thread's scheduling priority ("idle", "low" or "normal", options.Check());
+// false when the system refused. Linux applies a nice value set for a thread id to that thread.
+static bool SetThisThreadPriority(const std::string& priority) {
+  if (priority == "normal") return true;
+#ifdef SCHED_IDLE
+  if (priority == "idle") {
+    sched_param param{};
+    param.sched_priority = 0;
+    if (pthread_setschedparam(pthread_self(), SCHED_IDLE, &param) == 0) return true;
+  }
+#endif
+#ifdef __linux__
+  return setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 19) == 0;
+#else
+  return false;
+#endif
+}
+
 void AsyncBundleAdjuster::Loop() {
+  // A refusal leaves the worker at normal priority: slower frames, same results.
+  const bool applied = SetThisThreadPriority(options_.async_priority);
   std::unique_lock<std::mutex> lock(mutex_);
+  priority_applied_ = applied;
   for (;;) {
     cv_.wait(lock, [this] { return stop_ || job_ != nullptr; });
     if (stop_) return;

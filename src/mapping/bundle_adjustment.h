@@ -33,6 +33,11 @@ struct BundleAdjustmentOptions {
   bool use_2d_points = true;         // reprojection residuals of 2D point observations
   bool use_planes = true;
   int min_keyframes = 2;  // maps with fewer keyframes are not adjusted, >= 2
+  // The async worker thread's scheduling priority: "idle" (Linux SCHED_IDLE: it runs on CPU time
+  // that tracking leaves idle), "low" (nice 19 for that thread alone) or "normal" (an equal of
+  // the tracking threads). A lower priority keeps the worker from slowing the frames down; on a
+  // host whose cores are all busy it postpones the merges (docs/performance.md).
+  std::string async_priority = "low";
   void Check() const;
   bool off() const { return mode == "off"; }
   bool async() const { return mode == "async"; }
@@ -75,6 +80,9 @@ class AsyncBundleAdjuster {
   std::optional<Done> TakeResult();
   bool busy() const;
   void Wait();  // blocks until the running job (if any) finished
+  // Whether the worker runs at options.async_priority (false: the system refused, it runs at
+  // normal priority); known once the worker started, i.e. after a Wait() on a submitted job.
+  bool priority_applied() const;
 
  private:
   void Loop();
@@ -84,7 +92,7 @@ class AsyncBundleAdjuster {
   std::condition_variable cv_;
   std::unique_ptr<Map> job_;
   std::optional<Done> done_;
-  bool running_ = false, stop_ = false;
+  bool running_ = false, stop_ = false, priority_applied_ = false;
   std::thread thread_;
 };
 

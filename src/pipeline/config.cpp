@@ -293,6 +293,7 @@ void Describe(BundleAdjustmentOptions& o, V& v) {
   v("use_2d_points", o.use_2d_points);
   v("use_planes", o.use_planes);
   v("min_keyframes", o.min_keyframes);
+  v("async_priority", o.async_priority);
 }
 template <class V>
 void Describe(PipelineOptions& o, V& v) {

@@ -112,6 +112,9 @@ TEST(AsyncBundleAdjustmentOverlap, TrackingGoesOnWhileTheWorkerAdjustsAndResults
   BundleAdjustmentOptions bo;
   bo.mode = "async";
   bo.max_iterations = 30;
+  // This test is about the threads' accesses; at the default low priority the worker could wait
+  // long for a core while this thread spins and another test runs beside it (ctest -j2).
+  bo.async_priority = "normal";
   AsyncBundleAdjuster async(live.camera(), bo);
   int overlapped = 0, merges = 0;
   double checksum = 0;

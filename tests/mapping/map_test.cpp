@@ -266,20 +266,27 @@ TEST(BundleAdjustment, SyncIsDeterministicAndAsyncMatchesIt) {
               b.keyframes()[i].map_from_camera.translation);
   }
   bo.mode = "async";
-  AsyncBundleAdjuster async(k, bo);
-  ASSERT_TRUE(async.Submit(map));
-  EXPECT_FALSE(async.Submit(map)) << "one job at a time";
-  async.Wait();
-  auto done = async.TakeResult();
-  ASSERT_TRUE(done.has_value());
-  ASSERT_TRUE(done->result.success);
-  Map live = map;
-  MergeAdjustedMap(done->adjusted, done->snapshot_keyframes, &live);
-  for (size_t i = 0; i < a.keyframes().size(); ++i) {
-    EXPECT_LT((live.keyframes()[i].map_from_camera.translation -
-               a.keyframes()[i].map_from_camera.translation)
-                  .norm(),
-              1e-12);
+  EXPECT_EQ(bo.async_priority, "low") << "the default (docs/performance.md)";
+  // The worker's priority changes when it runs, not what it computes.
+  for (const char* priority : {"idle", "low", "normal"}) {
+    SCOPED_TRACE(priority);
+    bo.async_priority = priority;
+    AsyncBundleAdjuster async(k, bo);
+    ASSERT_TRUE(async.Submit(map));
+    EXPECT_FALSE(async.Submit(map)) << "one job at a time";
+    async.Wait();
+    EXPECT_TRUE(async.priority_applied()) << "lowering a thread's priority needs no privilege";
+    auto done = async.TakeResult();
+    ASSERT_TRUE(done.has_value());
+    ASSERT_TRUE(done->result.success);
+    Map live = map;
+    MergeAdjustedMap(done->adjusted, done->snapshot_keyframes, &live);
+    for (size_t i = 0; i < a.keyframes().size(); ++i) {
+      EXPECT_LT((live.keyframes()[i].map_from_camera.translation -
+                 a.keyframes()[i].map_from_camera.translation)
+                    .norm(),
+                1e-12);
+    }
   }
 }
 
@@ -291,6 +298,14 @@ TEST(BundleAdjustment, BadOptionsNameTheField) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("ba.mode"), std::string::npos);
+  }
+  bo.mode = "async";
+  bo.async_priority = "high";
+  try {
+    bo.Check();
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("ba.async_priority"), std::string::npos);
   }
 }
 

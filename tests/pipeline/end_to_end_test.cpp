@@ -92,11 +92,13 @@ TEST_F(EndToEnd, SyncRunsAreByteIdenticalExceptTimings) {
 }
 
 // BA async: a worker thread per map adjusts snapshots while tracking goes on; results merge at
-// frame boundaries and each merge is logged as an event.
+// frame boundaries and each merge is logged as an event. At normal priority, as in
+// Reliability.AsyncBundleAdjustmentOverlapsTrackingAndMergesMidRun.
 TEST_F(EndToEnd, AsyncBundleAdjustmentMergesAndKeepsTracking) {
   const fs::path seq = tmp_->path() / "static", run = tmp_->path() / "async";
-  const RunSummary s =
-      RunOn(seq, run, {"ba.mode=async", "mapping.keyframes.min_translation_m=0.01"});
+  const RunSummary s = RunOn(
+      seq, run,
+      {"ba.mode=async", "ba.async_priority=normal", "mapping.keyframes.min_translation_m=0.01"});
   EXPECT_EQ(s.ok, 10);
   int merges = 0;
   for (const std::string& e : s.events) merges += e.rfind("ba merged map 0 at frame", 0) == 0;

@@ -106,11 +106,14 @@ TEST_F(Reliability, OneAndTwoThreadsGiveTheSameMetricsWithinTolerance) {
 
 // BA async on a rendered sequence with a keyframe every frame or two: a job submitted at the end
 // of one frame is merged at the start of a later one, so tracking ran while it was adjusted.
+// At normal priority: at the default low priority a worker that finds both cores busy (another
+// test beside this one) may finish only after the 12 frames, which is allowed.
 TEST_F(Reliability, AsyncBundleAdjustmentOverlapsTrackingAndMergesMidRun) {
   const fs::path run = tmp_->path() / "async";
-  const RunSummary s = RunOn(Seq(), run,
-                             {"ba.mode=async", "mapping.keyframes.min_translation_m=0.005",
-                              "mapping.keyframes.min_rotation_deg=0.5"});
+  const RunSummary s = RunOn(
+      Seq(), run,
+      {"ba.mode=async", "ba.async_priority=normal", "mapping.keyframes.min_translation_m=0.005",
+       "mapping.keyframes.min_rotation_deg=0.5"});
   EXPECT_EQ(s.ok, 12);
   int mid_run = 0;
   for (const std::string& e : s.events) {
