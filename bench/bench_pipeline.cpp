@@ -147,6 +147,7 @@ void BM_Pipeline(benchmark::State& state) {
   // How fast the host is around this benchmark (core/host_probe.h, outside the timed loop):
   // scripts/perf-gate.py scales fps by it, as `jointrecon compare` does for runs.
   const double probe_before_ms = jr::HostProbeDefaultMs();
+  const jr::HostCpuTicks ticks_before = jr::ReadHostCpuTicks();
   for (auto _ : state) {
     const double rss0 = RssMb(), cpu0 = CpuSeconds();
     jr::Pipeline pipe(rc.options, intr, &vocab, 0);
@@ -167,6 +168,7 @@ void BM_Pipeline(benchmark::State& state) {
     finish_ms.push_back(finish.ElapsedMs());
     cpu_s += CpuSeconds() - cpu0;
   }
+  const double steal_pct = jr::StealPercent(ticks_before, jr::ReadHostCpuTicks());
   const double probe_after_ms = jr::HostProbeDefaultMs();
   cv::setNumThreads(threads_before);
   state.SetLabel(scene +
@@ -184,6 +186,7 @@ void BM_Pipeline(benchmark::State& state) {
   state.counters["rss_growth_mb"] = rss_growth;
   state.counters["host_probe_ms"] = 0.5 * (probe_before_ms + probe_after_ms);
   state.counters["host_probe_version"] = jr::kHostProbeVersion;
+  state.counters["cpu_steal_pct"] = steal_pct;  // -1: unknown
   // Pipeline::Finish(): waiting for a running async BA, then the final BA of every map.
   state.counters["finish_ms"] = Percentile(finish_ms, 0.5);
   for (const auto& [name, v] : stage_ms) {

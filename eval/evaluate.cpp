@@ -982,7 +982,8 @@ class Evaluator {
         {"ms_per_frame_p95", nullptr}, {"peak_rss_mb", nullptr}, {"stages", nullptr}};
     // From runtime.json when recorded: peak memory, and the host probe of the run (how fast the
     // host was around it: compare scales run times by it, docs/batch.md).
-    for (const char* key : {"peak_rss_mb", "host_probe_ms", "host_probe_version"}) {
+    for (const char* key :
+         {"peak_rss_mb", "host_probe_ms", "host_probe_version", "cpu_steal_pct"}) {
       if (run_.runtime && run_.runtime->contains(key) && (*run_.runtime)[key].is_number()) {
         r[key] = (*run_.runtime)[key];
       }

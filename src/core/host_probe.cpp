@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -83,5 +86,27 @@ int HostProbeThreads() {
 }
 
 double HostProbeDefaultMs() { return HostProbeMs(5, HostProbeThreads()); }
+
+HostCpuTicks ReadHostCpuTicks() {
+  HostCpuTicks t;
+  std::ifstream in("/proc/stat");
+  std::string line;
+  if (!in || !std::getline(in, line) || line.rfind("cpu ", 0) != 0) return t;
+  std::istringstream fields(line.substr(4));
+  // user nice system idle iowait irq softirq steal (guest times are already in user and nice)
+  unsigned long long v[8] = {};
+  for (int i = 0; i < 8; ++i) {
+    if (!(fields >> v[i])) return HostCpuTicks{};
+  }
+  for (unsigned long long x : v) t.total += x;
+  t.steal = v[7];
+  return t;
+}
+
+double StealPercent(const HostCpuTicks& before, const HostCpuTicks& after) {
+  if (after.total <= before.total || after.steal < before.steal) return -1.0;
+  return 100.0 * static_cast<double>(after.steal - before.steal) /
+         static_cast<double>(after.total - before.total);
+}
 
 }  // namespace jr

@@ -24,4 +24,15 @@ int HostProbeThreads();
 // HostProbeMs(5, HostProbeThreads()), about 70 ms on that VM.
 double HostProbeDefaultMs();
 
+// The host's CPU time so far, all cores, in clock ticks (Linux /proc/stat, first line): the total
+// and the part a hypervisor gave to other guests ("steal"). Zeros where it cannot be read.
+struct HostCpuTicks {
+  unsigned long long total = 0, steal = 0;
+};
+HostCpuTicks ReadHostCpuTicks();
+// Percent of the host's CPU time between two readings that was stolen; -1 when unknown (no
+// /proc/stat, or no time passed). A diagnostic next to the probe: a slow phase of the host that
+// the probe does not see may show up here (docs/batch.md, "Host speed").
+double StealPercent(const HostCpuTicks& before, const HostCpuTicks& after);
+
 }  // namespace jr

@@ -100,6 +100,7 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   // How fast the host is around this run (core/host_probe.h): before and after the frames, so
   // that `jointrecon compare` can tell a slower pipeline from a slower host.
   const double probe_before_ms = HostProbeDefaultMs();
+  const HostCpuTicks ticks_before = ReadHostCpuTicks();
   Progress progress("run", n, ro.progress);
   for (int i = 0; i < n; ++i) {
     const double ts = seq.frame(i).timestamp;
@@ -156,6 +157,7 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   for (const std::string& e : pipe.Finish()) {
     if (ro.progress) LogInfo(e);
   }
+  const double steal_pct = StealPercent(ticks_before, ReadHostCpuTicks());
   const double probe_after_ms = HostProbeDefaultMs();
 
   WriteFileAtomic(dir / "frames.csv", frames_csv.str());
@@ -221,7 +223,8 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
                                 {"host_probe_ms", 0.5 * (probe_before_ms + probe_after_ms)},
                                 {"host_probe_ms_before", probe_before_ms},
                                 {"host_probe_ms_after", probe_after_ms},
-                                {"host_probe_version", kHostProbeVersion}}));
+                                {"host_probe_version", kHostProbeVersion},
+                                {"cpu_steal_pct", steal_pct < 0 ? Json() : Json(steal_pct)}}));
   staged.Commit();
   return sum;
 }

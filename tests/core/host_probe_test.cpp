@@ -20,5 +20,22 @@ TEST(HostProbe, TimesTheWorkloadAndRejectsNoRepeats) {
   EXPECT_THROW(HostProbeMs(1, 0), Error);
 }
 
+TEST(HostProbe, StealPercentIsTheStolenShareOfTheTicksBetweenTwoReadings) {
+  EXPECT_DOUBLE_EQ(StealPercent({100, 10}, {300, 30}), 10.0);
+  EXPECT_DOUBLE_EQ(StealPercent({100, 10}, {300, 10}), 0.0);
+  EXPECT_EQ(StealPercent({100, 10}, {100, 10}), -1.0) << "no time passed";
+  EXPECT_EQ(StealPercent({300, 30}, {100, 10}), -1.0) << "readings in the wrong order";
+  EXPECT_EQ(StealPercent({}, {}), -1.0) << "unreadable /proc/stat";
+#ifdef __linux__
+  const HostCpuTicks a = ReadHostCpuTicks();
+  EXPECT_GT(a.total, 0u);
+  EXPECT_LE(a.steal, a.total);
+  HostProbeMs(2, 1);  // some CPU time between the readings
+  const HostCpuTicks b = ReadHostCpuTicks();
+  EXPECT_GE(b.total, a.total);
+  EXPECT_GE(b.steal, a.steal);
+#endif
+}
+
 }  // namespace
 }  // namespace jr

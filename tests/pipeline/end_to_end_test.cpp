@@ -72,6 +72,12 @@ TEST_F(EndToEnd, StaticOnlyHasNoObjectMapAndSmallAte) {
   EXPECT_GT(rt["host_probe_ms"].get<double>(), 0.0);
   EXPECT_EQ(m["runtime"]["host_probe_ms"], rt["host_probe_ms"]);
   EXPECT_EQ(m["runtime"]["host_probe_version"], kHostProbeVersion);
+#ifdef __linux__
+  ASSERT_TRUE(rt["cpu_steal_pct"].is_number()) << "/proc/stat is readable";
+  EXPECT_GE(rt["cpu_steal_pct"].get<double>(), 0.0);
+  EXPECT_LE(rt["cpu_steal_pct"].get<double>(), 100.0);
+  EXPECT_EQ(m["runtime"]["cpu_steal_pct"], rt["cpu_steal_pct"]);
+#endif
 }
 
 TEST_F(EndToEnd, SyncRunsAreByteIdenticalExceptTimings) {
