@@ -86,7 +86,7 @@ void ComputeSegmentVlads(const Vocabulary& vocab, const std::string& descriptor,
 
 FrontendResult ExtractFrameFeatures(const cv::Mat& bgr, const cv::Mat& depth_m,
                                     const Intrinsics& intrinsics, const FrontendOptions& options,
-                                    const Vocabulary* vocab) {
+                                    const Vocabulary* vocab, int expected_detections) {
   options.Check();
   Timer total;
   FrontendResult result;
@@ -133,7 +133,7 @@ FrontendResult ExtractFrameFeatures(const cv::Mat& bgr, const cv::Mat& depth_m,
   PointResult points;
   std::exception_ptr points_error;
   try {
-    points = ExtractPoints(bgr, depth, intrinsics, options.points);
+    points = ExtractPoints(bgr, depth, intrinsics, options.points, expected_detections);
   } catch (...) {
     points_error = std::current_exception();
   }
@@ -154,6 +154,7 @@ FrontendResult ExtractFrameFeatures(const cv::Mat& bgr, const cv::Mat& depth_m,
   result.timings.planes_ms = planes.init_ms + planes.merge_ms + planes.refine_ms;
   result.timings.depth_segments_ms = depth_segments.ms;
   result.num_depth_segments = static_cast<int>(depth_segments.pixel_counts.size());
+  result.points_detected = points.detected;
   for (const auto& p : f.points) result.num_points_3d += p.has_depth;
 
   timer.Reset();

@@ -48,6 +48,7 @@ struct FrontendResult {
   FrontendTimings timings;
   int num_points_3d = 0;
   int num_depth_segments = 0;
+  int points_detected = 0;  // PointResult::detected: the next frame's expected_detections
 };
 
 // Groups planes and 3D points into segments: one per plane (its pixels and the 3D points on them)
@@ -65,9 +66,12 @@ void ComputeSegmentVlads(const Vocabulary& vocab, const std::string& descriptor,
 
 // bgr: CV_8UC3 (BGR); depth_m: CV_32FC1 metres (0 / NaN / out of range = invalid), same size, or
 // empty. vocab: may be null (no VLAD). Degenerate frames (black, no valid depth, NaNs) give empty
-// results. Throws jr::Error on bad options, image types or sizes.
+// results. expected_detections: passed to ExtractPoints (a speed hint: the previous frame's
+// points_detected; -1 = unknown; the result does not depend on it). Throws jr::Error on bad
+// options, image types or sizes.
 FrontendResult ExtractFrameFeatures(const cv::Mat& bgr, const cv::Mat& depth_m,
                                     const Intrinsics& intrinsics, const FrontendOptions& options,
-                                    const Vocabulary* vocab = nullptr);
+                                    const Vocabulary* vocab = nullptr,
+                                    int expected_detections = -1);
 
 }  // namespace jr

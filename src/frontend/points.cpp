@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -28,6 +29,8 @@ void PointOptions::Check() const {
   JR_CHECK(detector == "sift" || detector == "orb",
            "points.detector must be \"sift\" or \"orb\", got \"", detector, "\"");
   JR_CHECK(!(root_sift && detector != "sift"), "points.root_sift needs points.detector = \"sift\"");
+  JR_CHECK(describe_kept_surplus >= -1, "points.describe_kept_surplus must be >= -1, got ",
+           describe_kept_surplus);
 }
 
 std::string PointOptions::DescriptorName() const {
@@ -153,7 +156,7 @@ std::vector<int> SelectKeypointsOnGrid(const std::vector<cv::KeyPoint>& keypoint
 }
 
 PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrinsics& intrinsics,
-                          const PointOptions& options) {
+                          const PointOptions& options, int expected_detections) {
   options.Check();
   PointResult result;
   result.descriptors = cv::Mat(0, options.DescriptorDim(), CV_32F);
@@ -189,13 +192,40 @@ PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrin
     detector->detectAndCompute(grey, cv::noArray(), keypoints, binary);
     if (!binary.empty()) descriptors = UnpackBits(binary);
   } else if (!orb && grey.cols >= 16 && grey.rows >= 16) {
-    // With the grid, every keypoint is detected and described and the selection happens below.
+    // With the grid, every keypoint is detected and the selection happens below; they are
+    // described with the detection, or after the selection when many more are expected.
     cv::Ptr<cv::SIFT> sift =
         cv::SIFT::create(grid ? 0 : options.max_features, options.n_octave_layers,
                          options.contrast_threshold, options.edge_threshold, options.sigma);
-    sift->detectAndCompute(grey, cv::noArray(), keypoints, descriptors);
+    const bool two_pass =
+        grid && options.describe_kept_surplus >= 0 &&
+        expected_detections >
+            options.max_features + options.describe_kept_surplus * std::max(1, cv::getNumThreads());
+    if (two_pass) {
+      sift->detect(grey, keypoints);
+      result.detected = static_cast<int>(keypoints.size());
+      if (static_cast<int>(keypoints.size()) > options.max_features) {
+        const std::vector<int> keep = SelectKeypointsOnGrid(
+            keypoints, grey.size(), options.grid_cols, options.grid_rows, options.max_features);
+        std::vector<cv::KeyPoint> kept;
+        kept.reserve(keep.size());
+        for (int i : keep) kept.push_back(keypoints[static_cast<size_t>(i)]);
+        keypoints = std::move(kept);
+      }
+      // compute() keeps the keypoints as they are (OpenCV drops none it was given) and
+      // describes them on the same pyramid as detectAndCompute (PointsTest checks both ways).
+      sift->compute(grey, keypoints, descriptors);
+      JR_CHECK(descriptors.rows == static_cast<int>(keypoints.size()),
+               "ExtractPoints: SIFT described ", descriptors.rows, " of ", keypoints.size(),
+               " kept keypoints");
+      result.described_kept_only = true;
+    } else {
+      sift->detectAndCompute(grey, cv::noArray(), keypoints, descriptors);
+    }
   }
-  if (grid && static_cast<int>(keypoints.size()) > options.max_features) {
+  if (!result.described_kept_only) result.detected = static_cast<int>(keypoints.size());
+  if (grid && !result.described_kept_only &&
+      static_cast<int>(keypoints.size()) > options.max_features) {
     const std::vector<int> keep = SelectKeypointsOnGrid(keypoints, grey.size(), options.grid_cols,
                                                         options.grid_rows, options.max_features);
     std::vector<cv::KeyPoint> kept;

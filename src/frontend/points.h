@@ -35,6 +35,14 @@ struct PointOptions {
   // preset: detection runs on the image halved, which is the same pyramid without the doubled
   // octave (firstOctave = 0 in Lowe's terms), and keypoints are mapped back to full resolution.
   bool upsample = true;
+  // SIFT with the grid describes every detected keypoint (detection and description share one
+  // Gaussian pyramid) and the grid keeps max_features of them. When the caller expects more than
+  // max_features + describe_kept_surplus x T detections (the previous frame's count; T = OpenCV's
+  // thread count, which shares out the description but not the pyramid), detection, selection
+  // and description of the kept keypoints only are run instead: one more pyramid (about 19 ms at
+  // 640x480 doubled) against about 20 us per keypoint not described (docs/performance.md). The
+  // keypoints and descriptors are the same either way; only the time differs. -1: never; >= -1.
+  int describe_kept_surplus = 1000;
   bool root_sift = false;  // RootSIFT (Arandjelovic & Zisserman 2012): L1-normalise, square root
   // "sift" (default) or "orb": OpenCV's ORB (FAST corners on an 8-level 1.2x pyramid, rotated
   // BRIEF) as the speed option. Its 256 bits are unpacked into 256 floats of 0 or 1, so the L2
@@ -64,12 +72,17 @@ struct PointResult {
   cv::Mat descriptors;     // CV_32F, one row per point (PointOptions::DescriptorDim() floats)
   double detect_ms = 0.0;  // SIFT detection + description
   double lift_ms = 0.0;    // depth look-up and back-projection
+  int detected = 0;        // keypoints the detector found, before the selection
+  bool described_kept_only = false;  // the two-pass path of PointOptions::describe_kept_surplus
 };
 
 // bgr: CV_8UC3 (or CV_8UC1 grey); depth: CV_32FC1 metres, already sanitised (0 = invalid), or
-// empty (all points 2D). Throws jr::Error on bad types or sizes.
+// empty (all points 2D). expected_detections: how many keypoints the caller expects the detector
+// to find (e.g. the previous frame's PointResult::detected; -1 = unknown), which picks the faster
+// of two ways to the same result (PointOptions::describe_kept_surplus). Throws jr::Error on bad
+// types or sizes.
 PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrinsics& intrinsics,
-                          const PointOptions& options);
+                          const PointOptions& options, int expected_detections = -1);
 
 // Indices of at most `budget` keypoints, strongest first: per cell of a cols x rows grid over the
 // image its strongest up to budget / (cols * rows), then the strongest of the rest.

@@ -70,6 +70,7 @@ void Describe(PointOptions& o, V& v) {
   v("edge_threshold", o.edge_threshold);
   v("sigma", o.sigma);
   v("upsample", o.upsample);
+  v("describe_kept_surplus", o.describe_kept_surplus);
   v("root_sift", o.root_sift);
   v("detector", o.detector);
   v("depth_window_radius", o.depth_window_radius);

@@ -519,6 +519,9 @@ struct Pipeline::Impl {
   // unchanged (most frames: keyframes are added only after enough motion). 4 entries: the static
   // map's local and full sets and two object maps'.
   DescriptorIndexCache index_cache{4};
+  // Keypoints the detector found in the last frame with a front end (-1: none yet): a speed
+  // hint for the next frame's SIFT (PointOptions::describe_kept_surplus), never a result.
+  int last_points_detected = -1;
 };
 
 const std::vector<std::string>& Pipeline::StageNames() {
@@ -601,7 +604,9 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
   }
 
   Timer t_front;
-  FrontendResult fr = ExtractFrameFeatures(bgr, depth, I.cam, o.frontend, I.vocab);
+  FrontendResult fr =
+      ExtractFrameFeatures(bgr, depth, I.cam, o.frontend, I.vocab, I.last_points_detected);
+  I.last_points_detected = fr.points_detected;
   const FrameFeatures& f = fr.features;
   ms["frontend"] = t_front.ElapsedMs();
 

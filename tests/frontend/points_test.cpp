@@ -86,6 +86,43 @@ TEST(Points, MaxFeaturesAndRootSift) {
   }
 }
 
+// PointOptions::describe_kept_surplus: when many more detections than the budget are expected,
+// SIFT detects, the grid selects and only the kept keypoints are described; the result is the
+// same as describing every keypoint with the detection, for the default preset and the fast one.
+TEST(Points, DescribingOnlyTheKeptKeypointsGivesTheSameResult) {
+  const test::SynthFrame f = test::RenderSynth(test::RoomScene(true), true, 42);
+  for (const bool upsample : {true, false}) {
+    SCOPED_TRACE(upsample ? "default" : "fast");
+    PointOptions o;
+    o.upsample = upsample;
+    o.max_features = 300;
+    o.describe_kept_surplus = 0;
+    const PointResult one = ExtractPoints(f.bgr, f.depth, Intrinsics(), o, -1);
+    EXPECT_FALSE(one.described_kept_only) << "nothing expected: one pass";
+    ASSERT_GT(one.detected, 2 * o.max_features) << "the frame must need a selection";
+    const PointResult two = ExtractPoints(f.bgr, f.depth, Intrinsics(), o, one.detected);
+    EXPECT_TRUE(two.described_kept_only);
+    EXPECT_EQ(two.detected, one.detected);
+    ASSERT_EQ(two.points.size(), one.points.size());
+    ASSERT_EQ(two.descriptors.rows, one.descriptors.rows);
+    for (size_t i = 0; i < one.points.size(); ++i) {
+      EXPECT_EQ(two.points[i].uv, one.points[i].uv) << i;
+      EXPECT_EQ(two.points[i].has_depth, one.points[i].has_depth) << i;
+      EXPECT_EQ(two.points[i].response, one.points[i].response) << i;
+    }
+    EXPECT_EQ(cv::norm(two.descriptors, one.descriptors, cv::NORM_INF), 0.0)
+        << "bit-identical descriptors";
+    // At or below the threshold, and with the option off, the single pass runs.
+    EXPECT_FALSE(
+        ExtractPoints(f.bgr, f.depth, Intrinsics(), o, o.max_features).described_kept_only);
+    o.describe_kept_surplus = -1;
+    EXPECT_FALSE(ExtractPoints(f.bgr, f.depth, Intrinsics(), o, one.detected).described_kept_only);
+  }
+  PointOptions bad;
+  bad.describe_kept_surplus = -2;
+  EXPECT_THROW(bad.Check(), Error);
+}
+
 // ORB (points.detector = "orb"): 256 floats of 0/1 per point, whose squared L2 distance is the
 // Hamming distance of the packed bits; points lifted like SIFT's; bad combinations rejected.
 TEST(Points, OrbDescriptorsAreUnpackedBitsAndLiftedLikeSift) {
