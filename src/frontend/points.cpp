@@ -213,7 +213,8 @@ PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrin
         keypoints = std::move(kept);
       }
       // compute() keeps the keypoints as they are (OpenCV drops none it was given) and
-      // describes them on the same pyramid as detectAndCompute (PointsTest checks both ways).
+      // describes them on the same pyramid as detectAndCompute (tested: Points.
+      // DescribingOnlyTheKeptKeypointsGivesTheSameResult).
       sift->compute(grey, keypoints, descriptors);
       JR_CHECK(descriptors.rows == static_cast<int>(keypoints.size()),
                "ExtractPoints: SIFT described ", descriptors.rows, " of ", keypoints.size(),
