@@ -191,53 +191,49 @@ PointResult ExtractPoints(const cv::Mat& bgr, const cv::Mat& depth, const Intrin
     cv::Mat binary;
     detector->detectAndCompute(grey, cv::noArray(), keypoints, binary);
     if (!binary.empty()) descriptors = UnpackBits(binary);
-  } else if (!orb && grey.cols >= 16 && grey.rows >= 16) {
-    // With the grid, every keypoint is detected and the selection happens below; they are
-    // described with the detection, or after the selection when many more are expected.
-    cv::Ptr<cv::SIFT> sift =
-        cv::SIFT::create(grid ? 0 : options.max_features, options.n_octave_layers,
-                         options.contrast_threshold, options.edge_threshold, options.sigma);
-    const bool two_pass =
+  }
+  // SIFT detects every keypoint with the grid and the selection happens below; the keypoints are
+  // described with the detection, or after the selection when many more are expected.
+  cv::Ptr<cv::SIFT> sift;
+  bool describe_kept = false;
+  if (!orb && grey.cols >= 16 && grey.rows >= 16) {
+    sift = cv::SIFT::create(grid ? 0 : options.max_features, options.n_octave_layers,
+                            options.contrast_threshold, options.edge_threshold, options.sigma);
+    describe_kept =
         grid && options.describe_kept_surplus >= 0 &&
         expected_detections >
             options.max_features + options.describe_kept_surplus * std::max(1, cv::getNumThreads());
-    if (two_pass) {
+    if (describe_kept) {
       sift->detect(grey, keypoints);
-      result.detected = static_cast<int>(keypoints.size());
-      if (static_cast<int>(keypoints.size()) > options.max_features) {
-        const std::vector<int> keep = SelectKeypointsOnGrid(
-            keypoints, grey.size(), options.grid_cols, options.grid_rows, options.max_features);
-        std::vector<cv::KeyPoint> kept;
-        kept.reserve(keep.size());
-        for (int i : keep) kept.push_back(keypoints[static_cast<size_t>(i)]);
-        keypoints = std::move(kept);
-      }
-      // compute() keeps the keypoints as they are (OpenCV drops none it was given) and
-      // describes them on the same pyramid as detectAndCompute (tested: Points.
-      // DescribingOnlyTheKeptKeypointsGivesTheSameResult).
-      sift->compute(grey, keypoints, descriptors);
-      JR_CHECK(descriptors.rows == static_cast<int>(keypoints.size()),
-               "ExtractPoints: SIFT described ", descriptors.rows, " of ", keypoints.size(),
-               " kept keypoints");
-      result.described_kept_only = true;
     } else {
       sift->detectAndCompute(grey, cv::noArray(), keypoints, descriptors);
     }
   }
-  if (!result.described_kept_only) result.detected = static_cast<int>(keypoints.size());
-  if (grid && !result.described_kept_only &&
-      static_cast<int>(keypoints.size()) > options.max_features) {
+  result.detected = static_cast<int>(keypoints.size());
+  if (grid && static_cast<int>(keypoints.size()) > options.max_features) {
     const std::vector<int> keep = SelectKeypointsOnGrid(keypoints, grey.size(), options.grid_cols,
                                                         options.grid_rows, options.max_features);
     std::vector<cv::KeyPoint> kept;
-    cv::Mat kept_desc(static_cast<int>(keep.size()), descriptors.cols, descriptors.type());
     kept.reserve(keep.size());
-    for (size_t i = 0; i < keep.size(); ++i) {
-      kept.push_back(keypoints[static_cast<size_t>(keep[i])]);
-      descriptors.row(keep[i]).copyTo(kept_desc.row(static_cast<int>(i)));
-    }
+    for (int i : keep) kept.push_back(keypoints[static_cast<size_t>(i)]);
     keypoints = std::move(kept);
-    descriptors = kept_desc;
+    if (!describe_kept) {
+      cv::Mat kept_desc(static_cast<int>(keep.size()), descriptors.cols, descriptors.type());
+      for (size_t i = 0; i < keep.size(); ++i) {
+        descriptors.row(keep[i]).copyTo(kept_desc.row(static_cast<int>(i)));
+      }
+      descriptors = kept_desc;
+    }
+  }
+  if (describe_kept) {
+    // compute() keeps the keypoints as they are (OpenCV drops none it was given) and describes
+    // them on the same pyramid as detectAndCompute (tested: Points.
+    // DescribingOnlyTheKeptKeypointsGivesTheSameResult).
+    sift->compute(grey, keypoints, descriptors);
+    JR_CHECK(descriptors.rows == static_cast<int>(keypoints.size()),
+             "ExtractPoints: SIFT described ", descriptors.rows, " of ", keypoints.size(),
+             " kept keypoints");
+    result.described_kept_only = true;
   }
   // OpenCV may return slightly more than max_features when responses tie; keep the order stable.
   if (static_cast<int>(keypoints.size()) > options.max_features) {

@@ -305,7 +305,8 @@ void AsyncBundleAdjuster::Wait() {
 }
 
 // Sets the calling thread's scheduling priority ("idle", "low" or "normal", options.Check());
-// false when the system refused. Linux applies a nice value set for a thread id to that thread.
+// "idle" falls back to "low" where SCHED_IDLE is missing or refused; false when the system
+// refused both. Linux applies a nice value set for a thread id to that thread.
 static bool SetThisThreadPriority(const std::string& priority) {
   if (priority == "normal") return true;
 #ifdef SCHED_IDLE

@@ -291,22 +291,20 @@ TEST(BundleAdjustment, SyncIsDeterministicAndAsyncMatchesIt) {
 }
 
 TEST(BundleAdjustment, BadOptionsNameTheField) {
+  const auto expect_error_naming = [](const BundleAdjustmentOptions& bo, const std::string& field) {
+    try {
+      bo.Check();
+      ADD_FAILURE() << "no error for a bad " << field;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
   BundleAdjustmentOptions bo;
   bo.mode = "sometimes";
-  try {
-    bo.Check();
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("ba.mode"), std::string::npos);
-  }
+  expect_error_naming(bo, "ba.mode");
   bo.mode = "async";
   bo.async_priority = "high";
-  try {
-    bo.Check();
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("ba.async_priority"), std::string::npos);
-  }
+  expect_error_naming(bo, "ba.async_priority");
 }
 
 }  // namespace
