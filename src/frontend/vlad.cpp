@@ -8,21 +8,13 @@
 #include <numeric>
 #include <sstream>
 
+#include "core/distance.h"
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/rng.h"
 
 namespace jr {
 namespace {
-
-float SquaredDistance(const float* a, const float* b, int dim) {
-  float s = 0.f;
-  for (int j = 0; j < dim; ++j) {
-    const float d = a[j] - b[j];
-    s += d * d;
-  }
-  return s;
-}
 
 void L2Normalise(float* v, size_t n) {
   double s = 0.0;
@@ -80,7 +72,7 @@ Vocabulary TrainVocabulary(const cv::Mat& descriptors, const KMeansOptions& opti
     data.row(pick).copyTo(centres.row(c));
     double total = 0.0;
     for (int i = 0; i < n; ++i) {
-      const double d = SquaredDistance(data.ptr<float>(i), centres.ptr<float>(c), dim);
+      const double d = SquaredL2(data.ptr<float>(i), centres.ptr<float>(c), dim);
       d2[static_cast<size_t>(i)] = std::min(d2[static_cast<size_t>(i)], d);
       total += d2[static_cast<size_t>(i)];
     }
@@ -113,7 +105,7 @@ Vocabulary TrainVocabulary(const cv::Mat& descriptors, const KMeansOptions& opti
   for (int it = 0; it < options.max_iterations; ++it) {
     for (int i = 0; i < n; ++i) {
       assign[static_cast<size_t>(i)] = NearestCentre(vocab, data.ptr<float>(i));
-      dist[static_cast<size_t>(i)] = SquaredDistance(
+      dist[static_cast<size_t>(i)] = SquaredL2(
           data.ptr<float>(i), vocab.centres.ptr<float>(assign[static_cast<size_t>(i)]), dim);
     }
     std::fill(sums.begin(), sums.end(), 0.0);
@@ -140,8 +132,8 @@ Vocabulary TrainVocabulary(const cv::Mat& descriptors, const KMeansOptions& opti
                                                             counts[static_cast<size_t>(c)]);
         }
       }
-      max_shift = std::max(
-          max_shift, std::sqrt(static_cast<double>(SquaredDistance(centre, next.data(), dim))));
+      max_shift =
+          std::max(max_shift, std::sqrt(static_cast<double>(SquaredL2(centre, next.data(), dim))));
       std::copy(next.begin(), next.end(), centre);
     }
     if (max_shift <= options.tolerance) break;
@@ -153,7 +145,7 @@ int NearestCentre(const Vocabulary& vocab, const float* descriptor) {
   int best = 0;
   float best_d = std::numeric_limits<float>::infinity();
   for (int c = 0; c < vocab.k(); ++c) {
-    const float d = SquaredDistance(descriptor, vocab.centres.ptr<float>(c), vocab.dim());
+    const float d = SquaredL2(descriptor, vocab.centres.ptr<float>(c), vocab.dim());
     if (d < best_d) {
       best_d = d;
       best = c;

@@ -8,6 +8,7 @@
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
+#include "core/distance.h"  // SquaredL2
 #include "frontend/types.h"
 #include "geometry/camera.h"
 #include "geometry/rigid3.h"
@@ -95,9 +96,6 @@ std::vector<DescriptorMatch> MatchDescriptors(const cv::Mat& query, const cv::Ma
 // Fraction of `reference` matches (query -> train) also present in `candidate`; 1 if empty.
 double MatchRecall(const std::vector<DescriptorMatch>& reference,
                    const std::vector<DescriptorMatch>& candidate);
-
-// Squared L2 distance between float vectors (AVX2/FMA when the CPU has it).
-float SquaredL2(const float* a, const float* b, int n);
 
 struct PlaneMatchOptions {
   double max_angle_deg = 5.0;  // between the transformed measurement normal and the landmark's
