@@ -1,8 +1,9 @@
 // End-to-end pipeline speed per shipped scene (issues 6 and 9, "Speed and memory"): frames per
 // second at 640x480 with the default config and the fast preset, BA async and sync, one and two
 // threads (frontend.num_threads and OpenCV's pool, cv::setNumThreads). Counters: fps (wall),
-// ms per frame median / p95, per-stage median / p95 ms, CPU ms per frame (user + system of the
-// whole process, so the BA thread counts), and rss_growth_mb (the largest resident set after a
+// ms per frame median / p95 (wall time of each ProcessFrame call, which the next frame's front
+// end overlaps: overlap_frontend), per-stage median / p95 ms, CPU ms per frame (user + system of
+// the whole process, so the BA thread counts), and rss_growth_mb (the largest resident set after a
 // frame minus the resident set before the first, i.e. what the pipeline holds; the frames of
 // every scene are already in memory). Each scene is rendered once (noise on) into
 // $TMPDIR/jr_bench_pipeline/<scene> (rendered again when its renderer version is not the current
@@ -151,15 +152,18 @@ void BM_Pipeline(benchmark::State& state) {
   for (auto _ : state) {
     const double rss0 = RssMb(), cpu0 = CpuSeconds();
     jr::Pipeline pipe(rc.options, intr, &vocab, 0);
+    // As `jointrecon run` drives it: each call announces the next frame, whose front end then
+    // overlaps this frame's registration and mapping (overlap_frontend).
+    auto loader = [&frames](size_t j) -> jr::FrameLoader {
+      if (j >= frames.size()) return {};
+      return [&frames, j] { return jr::FrameImages{frames[j].rgb, frames[j].depth}; };
+    };
     for (size_t i = 0; i < frames.size(); ++i) {
-      const jr::FrameOutput out =
-          pipe.ProcessFrame(static_cast<int>(i), i / 30.0, frames[i].rgb, frames[i].depth);
-      double total = 0.0;
-      for (const auto& [name, ms] : out.timings_ms) {
-        stage_ms[name].push_back(ms);
-        total += ms;
-      }
-      frame_ms.push_back(total);
+      const jr::Timer t_frame;
+      const jr::FrameOutput out = pipe.ProcessFrame(static_cast<int>(i), i / 30.0, loader(i),
+                                                    static_cast<int>(i + 1), loader(i + 1));
+      frame_ms.push_back(t_frame.ElapsedMs());  // wall: with the overlap, less than the stages' sum
+      for (const auto& [name, ms] : out.timings_ms) stage_ms[name].push_back(ms);
       rss_growth = std::max(rss_growth, RssMb() - rss0);
       ++processed;
     }

@@ -36,9 +36,9 @@ export OPENCV_FOR_THREADS_NUM=1
 export JR_SOURCE_DIR="$PWD" JR_BIN_DIR="$PWD/build-tsan/bin"
 t1=$SECONDS
 build-tsan/bin/test_mapping "$@"
-# The pipeline tests that run BA async (overlapping tracking, merging mid-run) or two front-end
-# threads.
+# The pipeline tests that run BA async (overlapping tracking, merging mid-run), two front-end
+# threads, or check the prefetch worker of overlap_frontend (every run uses it).
 if [[ ${JR_TSAN_PIPELINE:-1} == 1 ]]; then
-  build-tsan/bin/test_pipeline --gtest_filter='*Async*:*Thread*' "$@"
+  build-tsan/bin/test_pipeline --gtest_filter='*Async*:*Thread*:*Overlap*:*Prefetch*' "$@"
 fi
 echo "tsan: tests $((SECONDS - t1)) s, no report" >&2

@@ -306,6 +306,7 @@ void Describe(PipelineOptions& o, V& v) {
   v("init", o.init);
   v("ba", o.ba);
   v("min_object_inliers", o.min_object_inliers);
+  v("overlap_frontend", o.overlap_frontend);
 }
 
 }  // namespace

@@ -166,6 +166,9 @@ struct PipelineOptions {
   BundleAdjustmentOptions ba;
   // An object map with fewer inliers than this is not localised in a frame.
   int min_object_inliers = 8;  // >= 3
+  // Pipeline::ProcessFrame with a next frame: that frame's loading and front end run on a worker
+  // thread during this frame's registration and mapping (same outputs; docs/pipeline.md).
+  bool overlap_frontend = true;
   void Check() const;
 };
 

@@ -1,6 +1,7 @@
 #include "pipeline/pipeline.h"
 
 #include <algorithm>
+#include <future>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
@@ -506,6 +507,14 @@ Classification ClassifyMeasurements(const FrameFeatures& f, bool static_ok,
   return c;
 }
 
+// A frame's images and front-end result, computed on the calling thread or on the prefetch
+// worker (ProcessFrame with a next frame).
+struct Extracted {
+  FrameImages images;
+  FrontendResult fr;
+  double frontend_ms = 0.0;
+};
+
 struct Pipeline::Impl {
   PipelineOptions o;
   Intrinsics cam;
@@ -522,6 +531,32 @@ struct Pipeline::Impl {
   // Keypoints the detector found in the last frame with a front end (-1: none yet): a speed
   // hint for the next frame's SIFT (PointOptions::describe_kept_surplus), never a result.
   int last_points_detected = -1;
+  // The next frame's loading and front end, running on a worker (overlap_frontend). Declared
+  // last: destroyed first, so the worker finishes before the members it reads go away.
+  int prefetch_frame = -1;
+  std::future<Extracted> prefetch;
+
+  // Reads only the options, the camera and the vocabulary, so it can run on the prefetch worker
+  // while the tracking thread works on the maps.
+  Extracted Extract(const FrameLoader& load, int expected_detections) const {
+    Extracted x;
+    x.images = load();
+    Timer t;
+    x.fr = ExtractFrameFeatures(x.images.bgr, x.images.depth, cam, o.frontend, vocab,
+                                expected_detections);
+    x.frontend_ms = t.ElapsedMs();
+    return x;
+  }
+  // Waits for a prefetch nobody will take (another frame was asked for, or the run ends). Its
+  // error, if any, is dropped with it: that frame's images are loaded again if it is processed.
+  void DropPrefetch() {
+    if (!prefetch.valid()) return;
+    prefetch_frame = -1;
+    try {
+      prefetch.get();
+    } catch (const std::exception&) {
+    }
+  }
 };
 
 const std::vector<std::string>& Pipeline::StageNames() {
@@ -576,6 +611,16 @@ FrameOutput Pipeline::SkipFrame(int frame, double timestamp, const std::string& 
 
 FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& bgr,
                                    const cv::Mat& depth) {
+  return ProcessFrame(
+      frame, timestamp,
+      [&bgr, &depth] {
+        return FrameImages{bgr, depth};
+      },
+      -1, nullptr);
+}
+
+FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoader& load,
+                                   int next_frame, FrameLoader next) {
   Impl& I = *impl_;
   const PipelineOptions& o = I.o;
   FrameOutput out;
@@ -603,12 +648,25 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
     ms["ba"] += t.ElapsedMs();
   }
 
-  Timer t_front;
-  FrontendResult fr =
-      ExtractFrameFeatures(bgr, depth, I.cam, o.frontend, I.vocab, I.last_points_detected);
-  I.last_points_detected = fr.points_detected;
-  const FrameFeatures& f = fr.features;
-  ms["frontend"] = t_front.ElapsedMs();
+  Extracted x;
+  if (I.prefetch.valid() && I.prefetch_frame == frame) {
+    I.prefetch_frame = -1;
+    x = I.prefetch.get();  // rethrows the error of this frame's load or front end
+  } else {
+    I.DropPrefetch();
+    x = I.Extract(load, I.last_points_detected);
+  }
+  I.last_points_detected = x.fr.points_detected;
+  if (next && o.overlap_frontend) {
+    I.prefetch_frame = next_frame;
+    I.prefetch =
+        std::async(std::launch::async, [&I, next = std::move(next), hint = I.last_points_detected] {
+          return I.Extract(next, hint);
+        });
+  }
+  const cv::Mat& depth = x.images.depth;
+  const FrameFeatures& f = x.fr.features;
+  ms["frontend"] = x.frontend_ms;
 
   auto finish = [&](FrameOutput& res) {
     for (const Map& m : maps_) res.stats[m.id()] = Stats(m);
@@ -1270,6 +1328,7 @@ std::vector<ObjectHistory> Pipeline::ObjectHistories() const {
 std::vector<std::string> Pipeline::Finish() {
   std::vector<std::string> log;
   Impl& I = *impl_;
+  I.DropPrefetch();  // a next frame the driver announced but did not process
   if (I.o.ba.off()) return log;
   for (size_t k = 0; k < maps_.size(); ++k) {
     MapTrack& tr = I.tracks[k];

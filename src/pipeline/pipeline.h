@@ -12,6 +12,7 @@
 //   6. map update of every map whose registration succeeded, bundle adjustment per map.
 // No ground truth is read here. Map 0 is the static map (the dominant motion of the first
 // frame), k >= 1 object maps.
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -60,6 +61,13 @@ struct ObjectHistory {
   Rigid3 static_from_objectmap;
 };
 
+// A frame's images as ProcessFrame takes them (bgr CV_8UC3, depth CV_32F metres). A loader may
+// throw jr::Error (an unreadable frame).
+struct FrameImages {
+  cv::Mat bgr, depth;
+};
+using FrameLoader = std::function<FrameImages()>;
+
 class Pipeline {
  public:
   // vocab may be null (no VLAD: segment-based registration finds nothing). init_object_mask:
@@ -69,6 +77,15 @@ class Pipeline {
   ~Pipeline();
 
   FrameOutput ProcessFrame(int frame, double timestamp, const cv::Mat& bgr, const cv::Mat& depth);
+  // The same with the images from `load`, and with `next` (the loader of frame `next_frame`) and
+  // options.overlap_frontend on: right after this frame's front end, frame `next_frame` is loaded
+  // and its front end run on a worker thread while this frame is registered and mapped; the call
+  // for `next_frame` then takes that result instead of calling its own `load` (any other frame
+  // drops it). Outputs are the same as frame by frame; an error of the next frame's load or front
+  // end (unreadable, wrong size) is thrown by the call for that frame. `next` must stay callable
+  // from another thread until that call (or Finish) returns.
+  FrameOutput ProcessFrame(int frame, double timestamp, const FrameLoader& load, int next_frame,
+                           FrameLoader next);
   // A frame that could not be read: recorded as lost with the reason, maps untouched.
   FrameOutput SkipFrame(int frame, double timestamp, const std::string& reason);
   // Waits for asynchronous bundle adjustment, merges it, and runs a final adjustment of every

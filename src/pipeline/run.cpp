@@ -102,16 +102,26 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   const double probe_before_ms = HostProbeDefaultMs();
   const HostCpuTicks ticks_before = ReadHostCpuTicks();
   Progress progress("run", n, ro.progress);
+  // Frame j's images; the load time goes to *ms when ms is not null (only for a load on this
+  // thread: the prefetch worker's loader gets null).
+  auto loader = [&seq](int j, double* ms) -> FrameLoader {
+    return [&seq, j, ms] {
+      Timer t_load;
+      RgbdFrame rgbd = seq.Load(j);
+      if (ms) *ms = t_load.ElapsedMs();
+      return FrameImages{rgbd.rgb, rgbd.depth};
+    };
+  };
   for (int i = 0; i < n; ++i) {
     const double ts = seq.frame(i).timestamp;
     Timer t_frame;
     FrameOutput out;
     double load_ms = 0.0;
     try {
-      Timer t_load;
-      const RgbdFrame rgbd = seq.Load(i);
-      load_ms = t_load.ElapsedMs();
-      out = pipe.ProcessFrame(i, ts, rgbd.rgb, rgbd.depth);
+      // Frame i + 1 is loaded on the pipeline's prefetch worker during frame i (overlap_frontend);
+      // then frame i + 1's own loader is not called and its load_ms stays 0.
+      out = pipe.ProcessFrame(i, ts, loader(i, &load_ms), i + 1,
+                              i + 1 < n ? loader(i + 1, nullptr) : FrameLoader());
     } catch (const Error& e) {
       // An unreadable frame or one of the wrong size: recorded, the run goes on.
       LogWarn("frame ", i, ": ", e.what());

@@ -3,6 +3,8 @@
 // Also: determinism under BA sync, and per-frame bad input that must not stop the run.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <atomic>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 
@@ -11,6 +13,7 @@
 #include "io/json.h"
 #include "io/sequence.h"
 #include "pipeline/config.h"
+#include "pipeline/pipeline.h"
 #include "pipeline/run.h"
 #include "support/test_util.h"
 #include "tests/pipeline/pipeline_test_util.h"
@@ -95,6 +98,64 @@ TEST_F(EndToEnd, SyncRunsAreByteIdenticalExceptTimings) {
     ++compared;
   }
   EXPECT_GT(compared, 15);
+}
+
+// overlap_frontend (the default): each frame's front end runs on the prefetch worker during the
+// previous frame's registration and mapping. The run is the same as frame by frame.
+TEST_F(EndToEnd, OverlappedFrontEndWritesTheSameRunAsFrameByFrame) {
+  const fs::path seq = tmp_->path() / "static";
+  const fs::path a = tmp_->path() / "overlap_on", b = tmp_->path() / "overlap_off";
+  RunOn(seq, a);
+  RunOn(seq, b, {"overlap_frontend=false"});
+  int compared = 0;
+  for (const auto& e : fs::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = fs::relative(e.path(), a);
+    if (rel == "timings.csv" || rel == "runtime.json" || rel == "config.json") continue;
+    ASSERT_TRUE(fs::exists(b / rel)) << rel;
+    EXPECT_EQ(test::ReadFile(e.path()), test::ReadFile(b / rel)) << rel;
+    ++compared;
+  }
+  EXPECT_GT(compared, 15);
+}
+
+// The prefetch contract of Pipeline::ProcessFrame with a next frame: the announced frame's error
+// is thrown by the call for that frame (not by the one that announced it), and a prefetch of a
+// frame that is not asked for next is dropped, that frame's own loader used instead.
+TEST_F(EndToEnd, APrefetchedFrameErrorBelongsToItsOwnCallAndAnUnclaimedPrefetchIsDropped) {
+  const Sequence s = Sequence::Open(tmp_->path() / "static");
+  PipelineOptions o = ResolvePipelineConfig("", {"ba.mode=off"}).options;
+  const Vocabulary vocab = LoadVocabulary(test::SourceDir() / "scenes/vocab/default_k64.vocab");
+  Pipeline pipe(o, s.info().intrinsics, &vocab, 5);
+  std::array<std::atomic<int>, 6> loads{};  // per frame, calls of its loader (either thread)
+  auto load = [&s, &loads](int j) -> FrameLoader {
+    return [&s, &loads, j] {
+      ++loads[static_cast<size_t>(j)];
+      const RgbdFrame r = s.Load(j);
+      return FrameImages{r.rgb, r.depth};
+    };
+  };
+  const FrameLoader unreadable = []() -> FrameImages { throw Error("frame 1 is unreadable"); };
+  EXPECT_EQ(pipe.ProcessFrame(0, 0.0, load(0), 1, unreadable).status, "ok");
+  try {
+    pipe.ProcessFrame(1, 1 / 30.0, load(1), 2, load(2));
+    ADD_FAILURE() << "frame 1's prefetch error was not thrown";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 1 is unreadable"), std::string::npos) << e.what();
+  }
+  pipe.SkipFrame(1, 1 / 30.0, "unreadable input");  // what `jointrecon run` does with it
+  EXPECT_EQ(loads[1], 0);                           // taken from the prefetch, not loaded again
+  EXPECT_EQ(loads[2], 0);                           // frame 1 failed before announcing frame 2
+  EXPECT_EQ(pipe.ProcessFrame(2, 2 / 30.0, load(2), 3, load(3)).status, "ok");
+  EXPECT_EQ(loads[2], 1);
+  // Frame 3 was announced but frame 4 comes next: frame 3's prefetch is dropped.
+  const FrameOutput f4 = pipe.ProcessFrame(4, 4 / 30.0, load(4), 5, load(5));
+  EXPECT_EQ(f4.status, "ok");
+  EXPECT_TRUE(f4.world_from_camera.has_value());
+  EXPECT_EQ(loads[3], 1);
+  EXPECT_EQ(loads[4], 1);
+  pipe.Finish();  // drops the prefetch of frame 5
+  EXPECT_EQ(loads[5], 1);
 }
 
 // BA async: a worker thread per map adjusts snapshots while tracking goes on; results merge at
