@@ -119,6 +119,14 @@ SceneCheckResult CheckInterpenetration(const Scene& scene, const SceneCheckOptio
                                 spacing));
   }
 
+  // Every object's pose in every frame, once: each pair below reads them frame by frame.
+  std::vector<std::vector<Rigid3>> object_poses(scene.objects.size());
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    object_poses[i].reserve(static_cast<size_t>(std::max(scene.frames, 0)));
+    for (int f = 0; f < scene.frames; ++f)
+      object_poses[i].push_back(scene.objects[i].trajectory.At(f));
+  }
+
   SceneCheckResult result;
   // Object i against a partner solid: static k (partner_is_object false) or object k.
   auto test_pair = [&](size_t i, const Solid& partner, bool partner_is_object, size_t k) {
@@ -132,8 +140,9 @@ SceneCheckResult CheckInterpenetration(const Scene& scene, const SceneCheckOptio
     hit.a = a.name;
     hit.b = partner.name;
     for (int f = 0; f < scene.frames; ++f) {
-      const Rigid3 pa = scene.objects[i].trajectory.At(f);
-      const Rigid3 pb = partner_is_object ? scene.objects[k].trajectory.At(f) : static_poses[k];
+      const Rigid3& pa = object_poses[i][static_cast<size_t>(f)];
+      const Rigid3& pb =
+          partner_is_object ? object_poses[k][static_cast<size_t>(f)] : static_poses[k];
       if ((pa.translation - pb.translation).norm() > a.radius + partner.radius) continue;
       double depth = -1.0;
       if (partner.primitive) depth = std::max(depth, MaxDepth(a, pa, partner, pb));
