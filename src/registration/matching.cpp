@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 
+#include "core/distance.h"
 #include "core/error.h"
 #include "core/rng.h"
 

@@ -8,7 +8,6 @@
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
-#include "core/distance.h"  // SquaredL2
 #include "frontend/types.h"
 #include "geometry/camera.h"
 #include "geometry/rigid3.h"

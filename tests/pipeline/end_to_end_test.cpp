@@ -7,6 +7,7 @@
 #include <atomic>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 
 #include "core/error.h"
 #include "core/host_probe.h"
@@ -34,6 +35,21 @@ void Render(const std::string& scene, int frames, const fs::path& out) {
                           (test::SourceDir() / "scenes" / (scene + ".json")).string() + " --out " +
                           out.string() + " --frames " + std::to_string(frames) + " --force 2>&1";
   ASSERT_EQ(test::RunCommand(cmd, &log), 0) << log;
+}
+
+// Every file of run folder `a` but `skip` (paths relative to it) exists in `b` with the same
+// bytes; a run folder of the 10-frame render has more than 15 such files.
+void ExpectSameFiles(const fs::path& a, const fs::path& b, const std::set<fs::path>& skip) {
+  int compared = 0;
+  for (const auto& e : fs::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = fs::relative(e.path(), a);
+    if (skip.count(rel)) continue;
+    ASSERT_TRUE(fs::exists(b / rel)) << rel;
+    EXPECT_EQ(test::ReadFile(e.path()), test::ReadFile(b / rel)) << rel;
+    ++compared;
+  }
+  EXPECT_GT(compared, 15);
 }
 
 class EndToEnd : public ::testing::Test {
@@ -88,16 +104,7 @@ TEST_F(EndToEnd, SyncRunsAreByteIdenticalExceptTimings) {
   const fs::path a = tmp_->path() / "det_a", b = tmp_->path() / "det_b";
   RunOn(seq, a);  // RunOn runs with ba.mode=sync
   RunOn(seq, b);
-  int compared = 0;
-  for (const auto& e : fs::recursive_directory_iterator(a)) {
-    if (!e.is_regular_file()) continue;
-    const fs::path rel = fs::relative(e.path(), a);
-    if (rel == "timings.csv" || rel == "runtime.json") continue;
-    ASSERT_TRUE(fs::exists(b / rel)) << rel;
-    EXPECT_EQ(test::ReadFile(e.path()), test::ReadFile(b / rel)) << rel;
-    ++compared;
-  }
-  EXPECT_GT(compared, 15);
+  ExpectSameFiles(a, b, {"timings.csv", "runtime.json"});
 }
 
 // overlap_frontend (the default): each frame's front end runs on the prefetch worker during the
@@ -107,16 +114,7 @@ TEST_F(EndToEnd, OverlappedFrontEndWritesTheSameRunAsFrameByFrame) {
   const fs::path a = tmp_->path() / "overlap_on", b = tmp_->path() / "overlap_off";
   RunOn(seq, a);
   RunOn(seq, b, {"overlap_frontend=false"});
-  int compared = 0;
-  for (const auto& e : fs::recursive_directory_iterator(a)) {
-    if (!e.is_regular_file()) continue;
-    const fs::path rel = fs::relative(e.path(), a);
-    if (rel == "timings.csv" || rel == "runtime.json" || rel == "config.json") continue;
-    ASSERT_TRUE(fs::exists(b / rel)) << rel;
-    EXPECT_EQ(test::ReadFile(e.path()), test::ReadFile(b / rel)) << rel;
-    ++compared;
-  }
-  EXPECT_GT(compared, 15);
+  ExpectSameFiles(a, b, {"timings.csv", "runtime.json", "config.json"});
 }
 
 // The prefetch contract of Pipeline::ProcessFrame with a next frame: the announced frame's error
