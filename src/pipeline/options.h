@@ -137,7 +137,10 @@ struct DetectionOptions {
   // keyframe segments mostly made of them, leave the static map.
   bool move_static_landmarks = true;
   double segment_removal_fraction = 0.5;  // (0, 1]
-  int max_object_maps = 8;                // >= 0
+  // An object map that relocalises takes back the static landmarks created while it was lost
+  // that its measurements of that frame matched as static inliers (with segment_removal_fraction).
+  bool reclaim_on_relocalisation = true;
+  int max_object_maps = 8;  // >= 0
   void Check() const;
 };
 

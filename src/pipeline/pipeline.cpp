@@ -31,7 +31,8 @@ struct MapTrack {
     if (!tracked_before_last) return last_map_from_camera;
     return last_map_from_camera * (before_last_map_from_camera.Inverse() * last_map_from_camera);
   }
-  void Localised(const Rigid3& map_from_camera) {
+  void Localised(const Rigid3& map_from_camera, int frame) {
+    last_tracked_frame = frame;
     tracked_before_last = tracked_last;
     before_last_map_from_camera = last_map_from_camera;
     tracked_last = true;
@@ -45,6 +46,7 @@ struct MapTrack {
   // map starts from a detected motion or from init.object_mask.
   std::optional<Rigid3> static_from_map_before_motion;
   int history_first_frame = -1;  // first frame of the static landmarks the object took over
+  int last_tracked_frame = -1;   // last frame the map was localised in (-1: never)
 };
 
 // Frame-based registration with the candidate matches kept (detection needs the measurements
@@ -156,6 +158,30 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   }
   if (win) best = std::move(win->reg);
   return best;
+}
+
+// Removes the point and plane landmarks from `map`, with the keyframe segments of which at least
+// `fraction` of the point landmarks are among the removed points (all their landmarks go).
+// Returns the numbers of point and plane ids removed (the ids asked for, duplicates counted once).
+std::pair<size_t, size_t> RemoveWithSegments(Map* map, const std::vector<LandmarkId>& point_ids,
+                                             const std::vector<LandmarkId>& plane_ids,
+                                             double fraction) {
+  const std::set<LandmarkId> gone(point_ids.begin(), point_ids.end());
+  std::set<LandmarkId> points = gone, planes(plane_ids.begin(), plane_ids.end());
+  for (const Keyframe& kf : map->keyframes()) {
+    for (const KeyframeSegment& ks : kf.segments) {
+      if (ks.point_ids.empty()) continue;
+      int n = 0;
+      for (LandmarkId l : ks.point_ids) n += gone.count(l) > 0;
+      if (n >= fraction * static_cast<double>(ks.point_ids.size())) {
+        points.insert(ks.point_ids.begin(), ks.point_ids.end());
+        planes.insert(ks.plane_ids.begin(), ks.plane_ids.end());
+      }
+    }
+  }
+  map->RemovePoints(std::vector<LandmarkId>(points.begin(), points.end()));
+  map->RemovePlanes(std::vector<LandmarkId>(planes.begin(), planes.end()));
+  return {points.size(), planes.size()};
 }
 
 bool PosesAgree(const Rigid3& a, const Rigid3& b, double max_t, double max_rot_deg) {
@@ -773,14 +799,14 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     maps_[0].created_frame = frame;
     UpdateMap(&maps_[0], st, o.mapping);
     I.tracks.emplace_back();
-    I.tracks[0].Localised(Rigid3::Identity());
+    I.tracks[0].Localised(Rigid3::Identity(), frame);
     out.world_from_camera = Rigid3::Identity();
     if (!ob.points.empty() || !ob.planes.empty()) {
       maps_.emplace_back(1);
       maps_[1].created_frame = frame;
       UpdateMap(&maps_[1], ob, o.mapping);
       I.tracks.emplace_back();
-      I.tracks[1].Localised(Rigid3::Identity());
+      I.tracks[1].Localised(Rigid3::Identity(), frame);
       I.tracks[1].static_from_map_before_motion = Rigid3::Identity();  // both: camera 0
       out.camera_from_objectmap[1] = Rigid3::Identity();
       out.events.push_back("object map 1 seeded from init.object_mask at frame " +
@@ -951,6 +977,57 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   if (static_ok && o.detection.grow_to_adjacent && !f.segment_labels.empty()) {
     ExtendObjectClaims(f, depth, static_inlier, static_inliers_of_segment, oregs, maps_,
                        o.detection, &adjacency, &cls);
+  }
+  // Of these static plane landmarks, those that no static measurement of this frame is an inlier
+  // of: a plane an object shares with static surface (a flat object on a table matching the
+  // table's plane) stays.
+  auto OnlyObjectPlanes = [&](const std::vector<LandmarkId>& ids) {
+    std::set<LandmarkId> keep;
+    for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
+      if (cls.plane_map[static_cast<size_t>(m.measurement)] == 0) keep.insert(m.landmark);
+    }
+    std::vector<LandmarkId> out;
+    for (LandmarkId l : ids) {
+      if (!keep.count(l)) out.push_back(l);
+    }
+    return out;
+  };
+  // Beyond the paper: while an object map is lost its measurements fall to the static map, and
+  // the static keyframes of that time make static landmarks of them; such a landmark stays a
+  // static inlier while the object stands still, so it keeps the object's plane out of the
+  // relocalisation hypotheses and grows the static map on the object. An object map that
+  // relocalises in this frame takes them back: the static landmarks created since its last
+  // tracked frame that its measurements of this frame matched as static inliers leave the static
+  // map, with the static keyframe segments mostly made of them (as (a) does at detection).
+  std::vector<LandmarkId> reclaimed_points, reclaimed_planes;
+  if (static_ok && o.detection.reclaim_on_relocalisation) {
+    for (size_t k = 1; k < oregs.size(); ++k) {
+      const MapTrack& tr = I.tracks[k];
+      if (!oregs[k].success || tr.tracked_last) continue;
+      const MapId id = static_cast<MapId>(k);
+      for (const MeasurementLandmark& m : sreg.reg.point_inliers) {
+        if (cls.point_map[static_cast<size_t>(m.measurement)] != id) continue;
+        auto it = maps_[0].points().find(m.landmark);
+        if (it != maps_[0].points().end() && it->second.first_frame > tr.last_tracked_frame) {
+          reclaimed_points.push_back(m.landmark);
+        }
+      }
+      for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
+        if (cls.plane_map[static_cast<size_t>(m.measurement)] != id) continue;
+        auto it = maps_[0].planes().find(m.landmark);
+        if (it != maps_[0].planes().end() && it->second.first_frame > tr.last_tracked_frame) {
+          reclaimed_planes.push_back(m.landmark);
+        }
+      }
+    }
+  }
+  if (!reclaimed_points.empty() || !reclaimed_planes.empty()) {
+    const auto [points, planes] =
+        RemoveWithSegments(&maps_[0], reclaimed_points, OnlyObjectPlanes(reclaimed_planes),
+                           o.detection.segment_removal_fraction);
+    out.events.push_back("reclaimed " + std::to_string(points) + " point and " +
+                         std::to_string(planes) + " plane landmarks from the static map at frame " +
+                         std::to_string(frame));
   }
   ms["classification"] = t_cls.ElapsedMs();
 
@@ -1127,7 +1204,26 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
             [&](int sg, int) { return !claimed_segment[static_cast<size_t>(sg)]; },
             [](int, int) {});
       }
-      std::vector<LandmarkId> moved_out;
+      std::vector<LandmarkId> moved_out, moved_out_planes;
+      // The static plane landmarks of the object's planes: those these frame planes are static
+      // inliers of (a face the motion left in its plane), and with the place the object stood at
+      // before it moved (static_from_camera), those they match there (its faces as the static
+      // map saw them).
+      auto static_planes_of = [&](const std::vector<int>& planes, const Rigid3* before,
+                                  std::vector<LandmarkId>* out) {
+        for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
+          if (std::find(planes.begin(), planes.end(), m.measurement) != planes.end()) {
+            out->push_back(m.landmark);
+          }
+        }
+        if (!before) return;
+        for (const IndexPair& pp : MatchPlanes(f.planes, sreg.set.planes, *before,
+                                               o.registration.frame.predicted_planes)) {
+          if (std::find(planes.begin(), planes.end(), pp.measurement) != planes.end()) {
+            out->push_back(sreg.set.planes[static_cast<size_t>(pp.landmark)].id);
+          }
+        }
+      };
       bool joined_any = false;
       for (const Group& g : groups) {
         MapUpdateInput in;
@@ -1173,6 +1269,10 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
           if (join > 0) {
             for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = join;
             for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = join;
+            const Rigid3 before =
+                *I.tracks[static_cast<size_t>(join)].static_from_map_before_motion *
+                oregs[static_cast<size_t>(join)].map_from_camera;
+            static_planes_of(in.planes, &before, &moved_out_planes);
             for (int m : g.members) {
               const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
               moved_out.insert(moved_out.end(), l.begin(), l.end());
@@ -1192,7 +1292,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         UpdateMap(&maps_.back(), in, o.mapping);
         I.tracks.emplace_back();
         MapTrack& tr = I.tracks.back();
-        tr.Localised(Rigid3::Identity());
+        tr.Localised(Rigid3::Identity(), frame);
         if (g.has_motion) {
           tr.static_from_map_before_motion = g.motion;
           int first = frame;
@@ -1207,6 +1307,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         if (o.ba.async()) tr.async = std::make_unique<AsyncBundleAdjuster>(I.cam, o.ba);
         for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = id;
         for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = id;
+        static_planes_of(in.planes, g.has_motion ? &g.motion : nullptr, &moved_out_planes);
         out.camera_from_objectmap[id] = Rigid3::Identity();
         for (int m : g.members) {
           const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
@@ -1220,25 +1321,12 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       if (detected || joined_any) I.evidence = 0;
       // Beyond the paper (a): the new objects' landmarks leave the static map, with the static
       // keyframe segments mostly made of them.
-      if ((detected || joined_any) && d.move_static_landmarks && !moved_out.empty()) {
-        const std::set<LandmarkId> gone(moved_out.begin(), moved_out.end());
-        std::vector<LandmarkId> points(gone.begin(), gone.end()), planes;
-        for (const Keyframe& kf : maps_[0].keyframes()) {
-          for (const KeyframeSegment& ks : kf.segments) {
-            if (ks.point_ids.empty()) continue;
-            int n = 0;
-            for (LandmarkId l : ks.point_ids) n += gone.count(l) > 0;
-            if (n >= d.segment_removal_fraction * static_cast<double>(ks.point_ids.size())) {
-              points.insert(points.end(), ks.point_ids.begin(), ks.point_ids.end());
-              planes.insert(planes.end(), ks.plane_ids.begin(), ks.plane_ids.end());
-            }
-          }
-        }
-        maps_[0].RemovePoints(points);
-        maps_[0].RemovePlanes(planes);
-        out.events.push_back("moved " + std::to_string(points.size()) + " point and " +
-                             std::to_string(planes.size()) +
-                             " plane landmarks out of the static map");
+      if ((detected || joined_any) && d.move_static_landmarks &&
+          (!moved_out.empty() || !moved_out_planes.empty())) {
+        const auto [points, planes] = RemoveWithSegments(
+            &maps_[0], moved_out, OnlyObjectPlanes(moved_out_planes), d.segment_removal_fraction);
+        out.events.push_back("moved " + std::to_string(points) + " point and " +
+                             std::to_string(planes) + " plane landmarks out of the static map");
       }
     }
   }
@@ -1273,7 +1361,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   if (static_ok) {
     update(0, sreg.reg.map_from_camera, sreg.reg.point_inliers, sreg.reg.plane_inliers);
     out.world_from_camera = sreg.reg.map_from_camera;
-    I.tracks[0].Localised(sreg.reg.map_from_camera);  // (not st_track: I.tracks may have grown)
+    // (Not st_track: I.tracks may have grown.)
+    I.tracks[0].Localised(sreg.reg.map_from_camera, frame);
   } else {
     I.tracks[0].Lost();
     out.status = "lost";
@@ -1285,7 +1374,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       update(static_cast<MapId>(k), oregs[k].map_from_camera, oregs[k].point_inliers,
              oregs[k].plane_inliers);
       out.camera_from_objectmap[static_cast<MapId>(k)] = oregs[k].map_from_camera.Inverse();
-      tr.Localised(oregs[k].map_from_camera);
+      tr.Localised(oregs[k].map_from_camera, frame);
     } else {
       tr.Lost();
     }

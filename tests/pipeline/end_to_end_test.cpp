@@ -5,6 +5,8 @@
 
 #include <array>
 #include <atomic>
+#include <cmath>
+#include <cstdio>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
@@ -207,6 +209,33 @@ TEST(EndToEndErrors, MissingSequenceIsAClearError) {
       << log;
 }
 
+// The landmarks of the static map (RUN/landmarks.csv, map 0) of `kind` ("point", "plane", or ""
+// for both) created from a pixel that shows ground-truth instance `gt_id` in SEQ's mask of
+// their first frame, and with first_frame in [first, last].
+int StaticLandmarksOn(const fs::path& run, const fs::path& seq, int gt_id, const std::string& kind,
+                      int first = 0, int last = 1 << 30) {
+  std::map<int, cv::Mat> masks;
+  int n = 0;
+  for (const auto& cells : CsvRows(run / "landmarks.csv")) {
+    if (cells.size() < 6 || cells[0] != "0" || (!kind.empty() && cells[2] != kind)) continue;
+    const int frame = std::stoi(cells[3]);
+    if (frame < first || frame > last) continue;
+    if (!masks.count(frame)) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "mask/%06d.png", frame);
+      masks[frame] = cv::imread((seq / name).string(), cv::IMREAD_UNCHANGED);
+      EXPECT_EQ(masks[frame].type(), CV_16U) << seq / name;
+    }
+    const cv::Mat& m = masks[frame];
+    const int u = static_cast<int>(std::lround(std::stod(cells[4])));
+    const int v = static_cast<int>(std::lround(std::stod(cells[5])));
+    if (m.type() == CV_16U && u >= 0 && v >= 0 && u < m.cols && v < m.rows) {
+      n += m.at<uint16_t>(v, u) == gt_id;
+    }
+  }
+  return n;
+}
+
 // The paper's scene 1 over its first 20 frames: the red box moves at frame 15 and must get its
 // own map at once; the static map never loses track.
 TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
@@ -233,6 +262,43 @@ TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
   EXPECT_EQ(obj["frames_with_history"].get<int>(), 20);
   EXPECT_LT(obj["ate_rmse_with_history_m"].get<double>(), 0.02);
   EXPECT_LT(obj["rot_rmse_with_history_deg"].get<double>(), 2.0);
+  // The box's top face was a static plane landmark from frame 0; it stays a static inlier after
+  // the box slid (the same plane), and it is the only static measurement of it, so it leaves the
+  // static map with the box (detection.move_static_landmarks).
+  EXPECT_EQ(StaticLandmarksOn(tmp / "run", tmp / "seq", 1, "plane"), 0);
+}
+
+// With the fast preset the box's map is lost in frames 35-37 (the box moved at frame 35) and the
+// static keyframe of frame 35 makes static landmarks of the box. When the map relocalises at
+// frame 38 it takes back those its measurements matched (detection.reclaim_on_relocalisation);
+// without that they stay static, and the box's top plane among them would keep the box's faces
+// out of later plane hypotheses (a static inlier is no candidate).
+TEST(EndToEndScene1, ARelocalisedObjectTakesBackWhatTheStaticMapTookWhileItWasLost) {
+  test::TempDir tmp;
+  Render("paper_scene1_desk_discrete", 40, tmp / "seq");
+  const std::vector<std::string> fast = FastPresetSets();
+  std::vector<std::string> keep = fast;
+  keep.push_back("detection.reclaim_on_relocalisation=false");
+  const RunSummary with = RunOn(tmp / "seq", tmp / "reclaim", fast);
+  const RunSummary without = RunOn(tmp / "seq", tmp / "keep", keep);
+  auto has_event = [](const RunSummary& s, const std::string& text) {
+    for (const std::string& e : s.events)
+      if (e.find(text) != std::string::npos) return true;
+    return false;
+  };
+  ASSERT_TRUE(has_event(with, "object map 1 relocalised at frame 38"))
+      << "the run no longer loses the box at frame 35: the test needs another loss";
+  EXPECT_TRUE(has_event(with, "reclaimed"));
+  EXPECT_FALSE(has_event(without, "reclaimed"));
+  const int on_box_with = StaticLandmarksOn(tmp / "reclaim", tmp / "seq", 1, "", 35, 37);
+  const int on_box_without = StaticLandmarksOn(tmp / "keep", tmp / "seq", 1, "", 35, 37);
+  // Measured: 21 of 41 stay (those frame 38 did not match, in keyframe segments less than half
+  // reclaimed).
+  EXPECT_GT(on_box_without, 10);
+  EXPECT_LT(on_box_with, on_box_without * 2 / 3) << on_box_with << " of " << on_box_without;
+  const Json a = Eval(tmp / "reclaim", tmp / "seq"), b = Eval(tmp / "keep", tmp / "seq");
+  EXPECT_LT(a["maps"][0]["contamination"].get<double>(),
+            b["maps"][0]["contamination"].get<double>());
 }
 
 // The per-frame pose errors of ground-truth object `gt_id` in RUN/metrics.objects.csv
