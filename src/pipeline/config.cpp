@@ -273,6 +273,8 @@ void Describe(DetectionOptions& o, V& v) {
   v("max_still_occupied", o.max_still_occupied);
   v("move_static_landmarks", o.move_static_landmarks);
   v("segment_removal_fraction", o.segment_removal_fraction);
+  v("min_plane_evidence", o.min_plane_evidence);
+  v("plane_centroid_distance_m", o.plane_centroid_distance_m);
   v("reclaim_on_relocalisation", o.reclaim_on_relocalisation);
   v("max_object_maps", o.max_object_maps);
 }

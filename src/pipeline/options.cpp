@@ -38,6 +38,10 @@ void DetectionOptions::Check() const {
   JR_CHECK(min_group_points >= 3, "detection.min_group_points must be >= 3");
   JR_CHECK(segment_removal_fraction > 0 && segment_removal_fraction <= 1,
            "detection.segment_removal_fraction must be in (0, 1]");
+  JR_CHECK(min_plane_evidence >= 1, "detection.min_plane_evidence must be >= 1, got ",
+           min_plane_evidence);
+  JR_CHECK(plane_centroid_distance_m > 0, "detection.plane_centroid_distance_m must be > 0, got ",
+           plane_centroid_distance_m);
   JR_CHECK(max_object_maps >= 0, "detection.max_object_maps must be >= 0");
 }
 

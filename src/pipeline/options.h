@@ -134,9 +134,15 @@ struct DetectionOptions {
   double max_still_occupied = 0.6;          // [0, 1]
   double max_adjacent_size_ratio = 1.0;     // neighbour pixels / object pixels so far, > 0
   // Beyond the paper (a): static landmarks the new object's measurements matched, and static
-  // keyframe segments mostly made of them, leave the static map.
+  // keyframe segments mostly made of them, leave the static map; so do the static plane
+  // landmarks of its planes (see the detection step in pipeline.cpp): a static inlier of a
+  // moving segment's plane that is the plane of a static keyframe segment holding at least
+  // min_plane_evidence of the object's matched point landmarks, and a plane matched at the
+  // object's place before it moved, seen there within plane_centroid_distance_m.
   bool move_static_landmarks = true;
-  double segment_removal_fraction = 0.5;  // (0, 1]
+  double segment_removal_fraction = 0.5;   // (0, 1]
+  int min_plane_evidence = 3;              // >= 1
+  double plane_centroid_distance_m = 0.1;  // m, > 0
   // An object map that relocalises takes back the static landmarks created while it was lost
   // that its measurements of that frame matched as static inliers (with segment_removal_fraction).
   bool reclaim_on_relocalisation = true;

@@ -161,8 +161,8 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
 }
 
 // Removes the point and plane landmarks from `map`, with the keyframe segments of which at least
-// `fraction` of the point landmarks are among the removed points (all their landmarks go).
-// Returns the numbers of point and plane ids removed (the ids asked for, duplicates counted once).
+// `fraction` of the point landmarks are among the given points (all their landmarks go).
+// Returns the numbers of point and plane landmarks removed (ids not in the map do not count).
 std::pair<size_t, size_t> RemoveWithSegments(Map* map, const std::vector<LandmarkId>& point_ids,
                                              const std::vector<LandmarkId>& plane_ids,
                                              double fraction) {
@@ -179,6 +179,8 @@ std::pair<size_t, size_t> RemoveWithSegments(Map* map, const std::vector<Landmar
       }
     }
   }
+  std::erase_if(points, [&](LandmarkId l) { return !map->points().count(l); });
+  std::erase_if(planes, [&](LandmarkId l) { return !map->planes().count(l); });
   map->RemovePoints(std::vector<LandmarkId>(points.begin(), points.end()));
   map->RemovePlanes(std::vector<LandmarkId>(planes.begin(), planes.end()));
   return {points.size(), planes.size()};
@@ -978,56 +980,46 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     ExtendObjectClaims(f, depth, static_inlier, static_inliers_of_segment, oregs, maps_,
                        o.detection, &adjacency, &cls);
   }
-  // Of these static plane landmarks, those that no static measurement of this frame is an inlier
-  // of: a plane an object shares with static surface (a flat object on a table matching the
-  // table's plane) stays.
-  auto OnlyObjectPlanes = [&](const std::vector<LandmarkId>& ids) {
-    std::set<LandmarkId> keep;
-    for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
-      if (cls.plane_map[static_cast<size_t>(m.measurement)] == 0) keep.insert(m.landmark);
-    }
-    std::vector<LandmarkId> out;
-    for (LandmarkId l : ids) {
-      if (!keep.count(l)) out.push_back(l);
-    }
-    return out;
-  };
   // Beyond the paper: while an object map is lost its measurements fall to the static map, and
   // the static keyframes of that time make static landmarks of them; such a landmark stays a
   // static inlier while the object stands still, so it keeps the object's plane out of the
   // relocalisation hypotheses and grows the static map on the object. An object map that
   // relocalises in this frame takes them back: the static landmarks created since its last
-  // tracked frame that its measurements of this frame matched as static inliers leave the static
-  // map, with the static keyframe segments mostly made of them (as (a) does at detection).
-  std::vector<LandmarkId> reclaimed_points, reclaimed_planes;
+  // tracked frame that are static inliers of its own registration inliers of this frame leave
+  // the static map, with the static keyframe segments mostly made of them (as (a) does at
+  // detection). Only its inliers: a wrong relocalisation removes little.
   if (static_ok && o.detection.reclaim_on_relocalisation) {
+    std::vector<LandmarkId> points, planes;
+    auto created_since = [](const auto& landmarks, LandmarkId id, int frame) {
+      auto it = landmarks.find(id);
+      return it != landmarks.end() && it->second.first_frame > frame;
+    };
     for (size_t k = 1; k < oregs.size(); ++k) {
       const MapTrack& tr = I.tracks[k];
       if (!oregs[k].success || tr.tracked_last) continue;
-      const MapId id = static_cast<MapId>(k);
+      std::unordered_set<int> point_in, plane_in;
+      for (const auto& m : oregs[k].point_inliers) point_in.insert(m.measurement);
+      for (const auto& m : oregs[k].plane_inliers) plane_in.insert(m.measurement);
       for (const MeasurementLandmark& m : sreg.reg.point_inliers) {
-        if (cls.point_map[static_cast<size_t>(m.measurement)] != id) continue;
-        auto it = maps_[0].points().find(m.landmark);
-        if (it != maps_[0].points().end() && it->second.first_frame > tr.last_tracked_frame) {
-          reclaimed_points.push_back(m.landmark);
+        if (point_in.count(m.measurement) &&
+            created_since(maps_[0].points(), m.landmark, tr.last_tracked_frame)) {
+          points.push_back(m.landmark);
         }
       }
       for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
-        if (cls.plane_map[static_cast<size_t>(m.measurement)] != id) continue;
-        auto it = maps_[0].planes().find(m.landmark);
-        if (it != maps_[0].planes().end() && it->second.first_frame > tr.last_tracked_frame) {
-          reclaimed_planes.push_back(m.landmark);
+        if (plane_in.count(m.measurement) &&
+            created_since(maps_[0].planes(), m.landmark, tr.last_tracked_frame)) {
+          planes.push_back(m.landmark);
         }
       }
     }
-  }
-  if (!reclaimed_points.empty() || !reclaimed_planes.empty()) {
-    const auto [points, planes] =
-        RemoveWithSegments(&maps_[0], reclaimed_points, OnlyObjectPlanes(reclaimed_planes),
-                           o.detection.segment_removal_fraction);
-    out.events.push_back("reclaimed " + std::to_string(points) + " point and " +
-                         std::to_string(planes) + " plane landmarks from the static map at frame " +
-                         std::to_string(frame));
+    const auto [np, nl] =
+        RemoveWithSegments(&maps_[0], points, planes, o.detection.segment_removal_fraction);
+    if (np + nl > 0) {
+      out.events.push_back("reclaimed " + std::to_string(np) + " point and " + std::to_string(nl) +
+                           " plane landmarks from the static map at frame " +
+                           std::to_string(frame));
+    }
   }
   ms["classification"] = t_cls.ElapsedMs();
 
@@ -1205,24 +1197,69 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
             [](int, int) {});
       }
       std::vector<LandmarkId> moved_out, moved_out_planes;
-      // The static plane landmarks of the object's planes: those these frame planes are static
-      // inliers of (a face the motion left in its plane), and with the place the object stood at
-      // before it moved (static_from_camera), those they match there (its faces as the static
-      // map saw them).
-      auto static_planes_of = [&](const std::vector<int>& planes, const Rigid3* before,
-                                  std::vector<LandmarkId>* out) {
+      // The static plane landmarks of a moving group's planes, two ways.
+      // - A member segment's plane (the group's outlier evidence) that is a static inlier: a face
+      //   the motion left in its plane (a box that slid keeps its top in the same plane). It goes
+      //   when it is the plane of a static keyframe segment holding at least min_plane_evidence
+      //   of the group's matched static point landmarks.
+      // - Any plane of the group (also of the segments it grew by) matched within the plane
+      //   inlier thresholds at the place the object stood before it moved (static_from_camera):
+      //   its face as the static map saw it. It goes when a static keyframe saw that landmark
+      //   with its centroid within plane_centroid_distance_m of the face's centroid carried to
+      //   the old place, and no static plane of this frame is an inlier of it (a flat object
+      //   lying on a table matches the table's plane there).
+      auto static_planes_of = [&](const Group& g, const std::vector<int>& group_planes,
+                                  const Rigid3* before, std::vector<LandmarkId>* dst) {
+        std::vector<int> member_planes;
+        std::set<LandmarkId> points;
+        for (int m : g.members) {
+          const Candidate& c = cands[static_cast<size_t>(m)];
+          const int p = f.segments[static_cast<size_t>(c.segment)].plane;
+          if (p >= 0) member_planes.push_back(p);
+          points.insert(c.matched_landmarks.begin(), c.matched_landmarks.end());
+        }
+        std::set<LandmarkId> inlier_of_member, static_seen;
         for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
-          if (std::find(planes.begin(), planes.end(), m.measurement) != planes.end()) {
-            out->push_back(m.landmark);
+          if (std::find(member_planes.begin(), member_planes.end(), m.measurement) !=
+              member_planes.end()) {
+            inlier_of_member.insert(m.landmark);
+          } else if (cls.plane_map[static_cast<size_t>(m.measurement)] == 0) {
+            static_seen.insert(m.landmark);
           }
         }
-        if (!before) return;
-        for (const IndexPair& pp : MatchPlanes(f.planes, sreg.set.planes, *before,
-                                               o.registration.frame.predicted_planes)) {
-          if (std::find(planes.begin(), planes.end(), pp.measurement) != planes.end()) {
-            out->push_back(sreg.set.planes[static_cast<size_t>(pp.landmark)].id);
+        std::set<LandmarkId> out;
+        for (const Keyframe& kf : maps_[0].keyframes()) {
+          for (const KeyframeSegment& ks : kf.segments) {
+            int n = 0;
+            for (LandmarkId l : ks.point_ids) n += points.count(l) > 0;
+            if (n < d.min_plane_evidence) continue;
+            for (LandmarkId l : ks.plane_ids) {
+              if (inlier_of_member.count(l)) out.insert(l);
+            }
           }
         }
+        if (before && !group_planes.empty()) {
+          std::vector<PlaneMeasurement> mine;
+          for (int p : group_planes) mine.push_back(f.planes[static_cast<size_t>(p)]);
+          const PlaneMatchOptions inlier{o.registration.frame.ransac.plane_max_angle_deg,
+                                         o.registration.frame.ransac.plane_max_offset_m};
+          for (const IndexPair& pp : MatchPlanes(mine, sreg.set.planes, *before, inlier)) {
+            const LandmarkId l = sreg.set.planes[static_cast<size_t>(pp.landmark)].id;
+            if (static_seen.count(l) || out.count(l)) continue;
+            const Eigen::Vector3d old_place =
+                *before * mine[static_cast<size_t>(pp.measurement)].centroid;
+            bool near = false;
+            for (const Keyframe& kf : maps_[0].keyframes()) {
+              for (size_t q = 0; q < kf.planes.size() && !near; ++q) {
+                near = kf.plane_landmark[q] == l &&
+                       (kf.map_from_camera * kf.planes[q].centroid - old_place).norm() <=
+                           d.plane_centroid_distance_m;
+              }
+            }
+            if (near) out.insert(l);
+          }
+        }
+        dst->insert(dst->end(), out.begin(), out.end());
       };
       bool joined_any = false;
       for (const Group& g : groups) {
@@ -1272,7 +1309,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
             const Rigid3 before =
                 *I.tracks[static_cast<size_t>(join)].static_from_map_before_motion *
                 oregs[static_cast<size_t>(join)].map_from_camera;
-            static_planes_of(in.planes, &before, &moved_out_planes);
+            static_planes_of(g, in.planes, &before, &moved_out_planes);
             for (int m : g.members) {
               const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
               moved_out.insert(moved_out.end(), l.begin(), l.end());
@@ -1307,7 +1344,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         if (o.ba.async()) tr.async = std::make_unique<AsyncBundleAdjuster>(I.cam, o.ba);
         for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = id;
         for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = id;
-        static_planes_of(in.planes, g.has_motion ? &g.motion : nullptr, &moved_out_planes);
+        static_planes_of(g, in.planes, g.has_motion ? &g.motion : nullptr, &moved_out_planes);
         out.camera_from_objectmap[id] = Rigid3::Identity();
         for (int m : g.members) {
           const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
@@ -1323,10 +1360,12 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       // keyframe segments mostly made of them.
       if ((detected || joined_any) && d.move_static_landmarks &&
           (!moved_out.empty() || !moved_out_planes.empty())) {
-        const auto [points, planes] = RemoveWithSegments(
-            &maps_[0], moved_out, OnlyObjectPlanes(moved_out_planes), d.segment_removal_fraction);
-        out.events.push_back("moved " + std::to_string(points) + " point and " +
-                             std::to_string(planes) + " plane landmarks out of the static map");
+        const auto [points, planes] =
+            RemoveWithSegments(&maps_[0], moved_out, moved_out_planes, d.segment_removal_fraction);
+        if (points + planes > 0) {
+          out.events.push_back("moved " + std::to_string(points) + " point and " +
+                               std::to_string(planes) + " plane landmarks out of the static map");
+        }
       }
     }
   }
