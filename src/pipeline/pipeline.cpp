@@ -186,6 +186,59 @@ std::pair<size_t, size_t> RemoveWithSegments(Map* map, const std::vector<Landmar
   return {points.size(), planes.size()};
 }
 
+}  // namespace
+
+std::vector<LandmarkId> ObjectPlaneLandmarks(const FrameFeatures& frame, const Map& static_map,
+                                             const std::vector<PlaneLandmark>& local_planes,
+                                             const std::vector<MeasurementLandmark>& plane_inliers,
+                                             const std::vector<int>& plane_map,
+                                             const ObjectPlaneEvidence& object,
+                                             const PlaneMatchOptions& inlier,
+                                             const DetectionOptions& d) {
+  const std::vector<int>& members = object.member_planes;
+  std::set<LandmarkId> inlier_of_member, static_seen;
+  for (const MeasurementLandmark& m : plane_inliers) {
+    if (std::find(members.begin(), members.end(), m.measurement) != members.end()) {
+      inlier_of_member.insert(m.landmark);
+    } else if (plane_map[static_cast<size_t>(m.measurement)] == 0) {
+      static_seen.insert(m.landmark);
+    }
+  }
+  std::set<LandmarkId> out;
+  for (const Keyframe& kf : static_map.keyframes()) {
+    for (const KeyframeSegment& ks : kf.segments) {
+      int n = 0;
+      for (LandmarkId l : ks.point_ids) n += object.matched_points.count(l) > 0;
+      if (n < d.min_plane_evidence) continue;
+      for (LandmarkId l : ks.plane_ids) {
+        if (inlier_of_member.count(l)) out.insert(l);
+      }
+    }
+  }
+  if (object.static_from_camera_before && !object.group_planes.empty()) {
+    const Rigid3& before = *object.static_from_camera_before;
+    std::vector<PlaneMeasurement> mine;
+    for (int p : object.group_planes) mine.push_back(frame.planes[static_cast<size_t>(p)]);
+    for (const IndexPair& pp : MatchPlanes(mine, local_planes, before, inlier)) {
+      const LandmarkId l = local_planes[static_cast<size_t>(pp.landmark)].id;
+      if (static_seen.count(l) || out.count(l)) continue;
+      const Eigen::Vector3d old_place = before * mine[static_cast<size_t>(pp.measurement)].centroid;
+      bool near = false;
+      for (const Keyframe& kf : static_map.keyframes()) {
+        for (size_t q = 0; q < kf.planes.size() && !near; ++q) {
+          near = kf.plane_landmark[q] == l &&
+                 (kf.map_from_camera * kf.planes[q].centroid - old_place).norm() <=
+                     d.plane_centroid_distance_m;
+        }
+      }
+      if (near) out.insert(l);
+    }
+  }
+  return {out.begin(), out.end()};
+}
+
+namespace {
+
 bool PosesAgree(const Rigid3& a, const Rigid3& b, double max_t, double max_rot_deg) {
   const Rigid3 d = a.Inverse() * b;
   return d.translation.norm() <= max_t && RotationAngle(d) * 180.0 / M_PI <= max_rot_deg;
@@ -1197,69 +1250,23 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
             [](int, int) {});
       }
       std::vector<LandmarkId> moved_out, moved_out_planes;
-      // The static plane landmarks of a moving group's planes, two ways.
-      // - A member segment's plane (the group's outlier evidence) that is a static inlier: a face
-      //   the motion left in its plane (a box that slid keeps its top in the same plane). It goes
-      //   when it is the plane of a static keyframe segment holding at least min_plane_evidence
-      //   of the group's matched static point landmarks.
-      // - Any plane of the group (also of the segments it grew by) matched within the plane
-      //   inlier thresholds at the place the object stood before it moved (static_from_camera):
-      //   its face as the static map saw it. It goes when a static keyframe saw that landmark
-      //   with its centroid within plane_centroid_distance_m of the face's centroid carried to
-      //   the old place, and no static plane of this frame is an inlier of it (a flat object
-      //   lying on a table matches the table's plane there).
+      // The static plane landmarks of a moving group's planes (ObjectPlaneLandmarks).
       auto static_planes_of = [&](const Group& g, const std::vector<int>& group_planes,
                                   const Rigid3* before, std::vector<LandmarkId>* dst) {
-        std::vector<int> member_planes;
-        std::set<LandmarkId> points;
+        ObjectPlaneEvidence e;
         for (int m : g.members) {
           const Candidate& c = cands[static_cast<size_t>(m)];
           const int p = f.segments[static_cast<size_t>(c.segment)].plane;
-          if (p >= 0) member_planes.push_back(p);
-          points.insert(c.matched_landmarks.begin(), c.matched_landmarks.end());
+          if (p >= 0) e.member_planes.push_back(p);
+          e.matched_points.insert(c.matched_landmarks.begin(), c.matched_landmarks.end());
         }
-        std::set<LandmarkId> inlier_of_member, static_seen;
-        for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
-          if (std::find(member_planes.begin(), member_planes.end(), m.measurement) !=
-              member_planes.end()) {
-            inlier_of_member.insert(m.landmark);
-          } else if (cls.plane_map[static_cast<size_t>(m.measurement)] == 0) {
-            static_seen.insert(m.landmark);
-          }
-        }
-        std::set<LandmarkId> out;
-        for (const Keyframe& kf : maps_[0].keyframes()) {
-          for (const KeyframeSegment& ks : kf.segments) {
-            int n = 0;
-            for (LandmarkId l : ks.point_ids) n += points.count(l) > 0;
-            if (n < d.min_plane_evidence) continue;
-            for (LandmarkId l : ks.plane_ids) {
-              if (inlier_of_member.count(l)) out.insert(l);
-            }
-          }
-        }
-        if (before && !group_planes.empty()) {
-          std::vector<PlaneMeasurement> mine;
-          for (int p : group_planes) mine.push_back(f.planes[static_cast<size_t>(p)]);
-          const PlaneMatchOptions inlier{o.registration.frame.ransac.plane_max_angle_deg,
-                                         o.registration.frame.ransac.plane_max_offset_m};
-          for (const IndexPair& pp : MatchPlanes(mine, sreg.set.planes, *before, inlier)) {
-            const LandmarkId l = sreg.set.planes[static_cast<size_t>(pp.landmark)].id;
-            if (static_seen.count(l) || out.count(l)) continue;
-            const Eigen::Vector3d old_place =
-                *before * mine[static_cast<size_t>(pp.measurement)].centroid;
-            bool near = false;
-            for (const Keyframe& kf : maps_[0].keyframes()) {
-              for (size_t q = 0; q < kf.planes.size() && !near; ++q) {
-                near = kf.plane_landmark[q] == l &&
-                       (kf.map_from_camera * kf.planes[q].centroid - old_place).norm() <=
-                           d.plane_centroid_distance_m;
-              }
-            }
-            if (near) out.insert(l);
-          }
-        }
-        dst->insert(dst->end(), out.begin(), out.end());
+        e.group_planes = group_planes;
+        e.static_from_camera_before = before;
+        const PlaneMatchOptions inlier{o.registration.frame.ransac.plane_max_angle_deg,
+                                       o.registration.frame.ransac.plane_max_offset_m};
+        const std::vector<LandmarkId> l = ObjectPlaneLandmarks(
+            f, maps_[0], sreg.set.planes, sreg.reg.plane_inliers, cls.plane_map, e, inlier, d);
+        dst->insert(dst->end(), l.begin(), l.end());
       };
       bool joined_any = false;
       for (const Group& g : groups) {

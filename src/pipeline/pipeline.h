@@ -16,6 +16,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <unordered_set>
 #include <vector>
@@ -146,5 +147,32 @@ void SplitMixedSegment(const FrameFeatures& frame, const Segment& segment, int m
                        const std::vector<Eigen::Vector3d>& object_points,
                        const std::vector<Eigen::Vector3d>& inlier_points, double radius,
                        int min_claims, Classification* cls);
+
+// Beyond the paper (a), for planes: the static plane landmarks of a moving object's planes,
+// which leave the static map with it. Two routes:
+//   - a plane of a moving (member) segment that is a static inlier (`plane_inliers`) of a
+//     landmark: a face the motion left in its plane (a box that slid keeps its top). It goes when
+//     that landmark is the plane of a static keyframe segment holding at least
+//     d.min_plane_evidence of the object's matched static point landmarks;
+//   - with `static_from_camera_before` (where the object stood before it moved), any of its
+//     planes (`group_planes`) matched (MatchPlanes with `inlier`) to a landmark of `local_planes`
+//     at that place: its face as the static map saw it. It goes when a static keyframe saw that
+//     landmark with its centroid within d.plane_centroid_distance_m of the face's centroid
+//     carried there, and no plane labelled static (`plane_map` 0) is a static inlier of it (a
+//     flat object lying on a table matches the table's plane there).
+// Sorted, unique.
+struct ObjectPlaneEvidence {
+  std::vector<int> member_planes;                     // frame plane indices
+  std::vector<int> group_planes;                      // frame plane indices
+  std::set<LandmarkId> matched_points;                // static point landmark ids
+  const Rigid3* static_from_camera_before = nullptr;  // optional
+};
+std::vector<LandmarkId> ObjectPlaneLandmarks(const FrameFeatures& frame, const Map& static_map,
+                                             const std::vector<PlaneLandmark>& local_planes,
+                                             const std::vector<MeasurementLandmark>& plane_inliers,
+                                             const std::vector<int>& plane_map,
+                                             const ObjectPlaneEvidence& object,
+                                             const PlaneMatchOptions& inlier,
+                                             const DetectionOptions& d);
 
 }  // namespace jr

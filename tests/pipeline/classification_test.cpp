@@ -176,5 +176,121 @@ TEST(Classification, MixedSegmentNeedsEnoughInliersOfThatMap) {
   EXPECT_EQ(c.point_map, (std::vector<int>{1, 1, 2, 0, 0, 1, 0, 0, 0}));
 }
 
+// ObjectPlaneLandmarks on a hand-made static map. Keyframe 0 (camera = static map frame) saw
+// plane landmark 10 (a box's top, z = 1 in its camera: n = (0, 0, -1), d = 1) in a segment with
+// point landmarks 1-5, and plane landmark 20 (a side face, x = 0.5 at (0.5, 0, 1.2): n = (-1, 0,
+// 0), d = 0.5) in a segment with points 6-7. The frame: plane 0 the top (the box slid: same plane),
+// plane 1 the side face after the box moved by (-0.3, 0, 0), plane 2 a static plane.
+struct ObjectPlaneScene {
+  Map map{0};
+  FrameFeatures frame;
+  std::vector<PlaneLandmark> local;                   // the registration view of `map`
+  std::vector<MeasurementLandmark> inliers{{0, 10}};  // the top is a static inlier
+  std::vector<int> plane_map{1, 1, 0};                // planes 0, 1 the object's, 2 static
+  Rigid3 before{Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.3, 0, 0)};
+  ObjectPlaneEvidence evidence;
+  PlaneMatchOptions inlier{5.0, 0.05};
+  DetectionOptions options;
+
+  ObjectPlaneScene() {
+    Keyframe kf;
+    kf.id = 0;
+    kf.frame = 0;
+    PlaneMeasurement top, side;
+    top.normal = {0, 0, -1};
+    top.d = 1.0;
+    top.centroid = {0, 0, 1};
+    side.normal = {-1, 0, 0};
+    side.d = 0.5;
+    side.centroid = {0.5, 0, 1.2};
+    kf.planes = {top, side};
+    kf.plane_landmark = {10, 20};
+    KeyframeSegment a, b;
+    a.id = 0;
+    a.point_ids = {1, 2, 3, 4, 5};
+    a.plane_ids = {10};
+    b.id = 1;
+    b.point_ids = {6, 7};
+    b.plane_ids = {20};
+    kf.segments = {a, b};
+    map.mutable_keyframes().push_back(kf);
+    for (LandmarkId id : {10, 20}) {
+      MapPlane p;
+      p.id = id;
+      p.normal = id == 10 ? top.normal : side.normal;
+      p.d = id == 10 ? top.d : side.d;
+      map.mutable_planes()[id] = p;
+      local.push_back({id, p.normal, p.d});
+    }
+    PlaneMeasurement now_side = side;  // moved by (-0.3, 0, 0): x = 0.2
+    now_side.d = 0.2;
+    now_side.centroid = {0.2, 0, 1.2};
+    PlaneMeasurement wall;
+    wall.normal = {0, 0, -1};
+    wall.d = 3.0;
+    wall.centroid = {0, 0, 3};
+    frame.planes = {top, now_side, wall};
+    evidence.member_planes = {0};
+    evidence.group_planes = {0, 1};
+    evidence.matched_points = {1, 2, 3};
+    evidence.static_from_camera_before = &before;
+  }
+  std::vector<LandmarkId> Run() const {
+    return ObjectPlaneLandmarks(frame, map, local, inliers, plane_map, evidence, inlier, options);
+  }
+};
+
+TEST(ObjectPlaneLandmarks, TheTopLeftInItsPlaneAndTheFaceAtTheOldPlaceGo) {
+  const ObjectPlaneScene s;
+  EXPECT_EQ(s.Run(), (std::vector<LandmarkId>{10, 20}));
+}
+
+TEST(ObjectPlaneLandmarks, AStaticInlierNeedsTheObjectsPointsInItsKeyframeSegment) {
+  ObjectPlaneScene s;
+  s.evidence.matched_points = {1, 2, 6};  // 2 of segment a's points: below min_plane_evidence 3
+  s.evidence.static_from_camera_before = nullptr;
+  EXPECT_TRUE(s.Run().empty());
+  s.options.min_plane_evidence = 2;
+  EXPECT_EQ(s.Run(), (std::vector<LandmarkId>{10}));
+}
+
+TEST(ObjectPlaneLandmarks, OnlyAMemberSegmentsPlaneCountsAsStaticInlier) {
+  ObjectPlaneScene s;
+  s.evidence.member_planes = {};  // the top came with a grown segment: a static inlier there
+  s.evidence.static_from_camera_before = nullptr;  // is no evidence of the object
+  EXPECT_TRUE(s.Run().empty());
+}
+
+TEST(ObjectPlaneLandmarks, AFaceMatchedAtTheOldPlaceMustHaveBeenSeenThere) {
+  ObjectPlaneScene s;
+  s.evidence.member_planes = {};  // only the old-place route, only the side face
+  s.evidence.group_planes = {1};
+  EXPECT_EQ(s.Run(), (std::vector<LandmarkId>{20}));
+  // The keyframe saw landmark 20 0.5 m away along the face (another part of a long plane).
+  s.map.mutable_keyframes()[0].planes[1].centroid = {0.5, 0.5, 1.2};
+  EXPECT_TRUE(s.Run().empty());
+  s.options.plane_centroid_distance_m = 0.6;
+  EXPECT_EQ(s.Run(), (std::vector<LandmarkId>{20}));
+}
+
+TEST(ObjectPlaneLandmarks, APlaneAStaticMeasurementIsAnInlierOfStays) {
+  ObjectPlaneScene s;
+  s.evidence.member_planes = {};
+  s.inliers.push_back({2, 20});  // the static plane 2 is an inlier of landmark 20 as well
+  EXPECT_TRUE(s.Run().empty());
+  s.plane_map[2] = 1;  // not if plane 2 is the object's
+  EXPECT_EQ(s.Run(), (std::vector<LandmarkId>{20}));
+}
+
+TEST(ObjectPlaneLandmarks, TheOldPlaceMatchUsesTheInlierThresholds) {
+  ObjectPlaneScene s;
+  s.evidence.member_planes = {};
+  s.before.translation = {0.38, 0, 0};  // the face lands 8 cm off its old plane (> 5 cm)
+  EXPECT_TRUE(s.Run().empty());
+  s.evidence.static_from_camera_before = &s.before;
+  s.inlier.max_offset_m = 0.1;
+  EXPECT_EQ(s.Run(), (std::vector<LandmarkId>{20}));
+}
+
 }  // namespace
 }  // namespace jr
