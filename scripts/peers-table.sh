@@ -45,7 +45,7 @@ declare -A cmd=(
   [jointrecon]="run --set ba.mode=sync"
   [no-objects]="run --set ba.mode=sync --set detection.enabled=false"
   [frame-only]="run --set ba.mode=sync --set registration.segment_based=false"
-  [no-pruning]="run --set ba.mode=sync --set detection.move_static_landmarks=false"
+  [no-pruning]="run --set ba.mode=sync --set detection.move_static_landmarks=false --set detection.reclaim_on_relocalisation=false"
   [paper-thresholds]="run --set ba.mode=sync$paper"
   [open3d-hybrid]="peer open3d-hybrid"
   [opencv-rgbd]="peer opencv-rgbd"
