@@ -135,7 +135,7 @@ struct DetectionOptions {
   double max_adjacent_size_ratio = 1.0;     // neighbour pixels / object pixels so far, > 0
   // Beyond the paper (a): static landmarks the new object's measurements matched, and static
   // keyframe segments mostly made of them, leave the static map; so do the static plane
-  // landmarks of its planes (see the detection step in pipeline.cpp): a static inlier of a
+  // landmarks of its planes (ObjectPlaneLandmarks in pipeline.h): a static inlier of a
   // moving segment's plane that is the plane of a static keyframe segment holding at least
   // min_plane_evidence of the object's matched point landmarks, and a plane matched at the
   // object's place before it moved, seen there within plane_centroid_distance_m.
@@ -144,7 +144,8 @@ struct DetectionOptions {
   int min_plane_evidence = 3;              // >= 1
   double plane_centroid_distance_m = 0.1;  // m, > 0
   // An object map that relocalises takes back the static landmarks created while it was lost
-  // that its measurements of that frame matched as static inliers (with segment_removal_fraction).
+  // that are static inliers of its own registration inliers of that frame (with
+  // segment_removal_fraction).
   bool reclaim_on_relocalisation = true;
   int max_object_maps = 8;  // >= 0
   void Check() const;

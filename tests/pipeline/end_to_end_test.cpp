@@ -6,13 +6,13 @@
 #include <array>
 #include <atomic>
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
 #include "core/error.h"
 #include "core/host_probe.h"
+#include "io/groundtruth.h"
 #include "io/json.h"
 #include "io/sequence.h"
 #include "pipeline/config.h"
@@ -214,24 +214,19 @@ TEST(EndToEndErrors, MissingSequenceIsAClearError) {
 // their first frame, and with first_frame in [first, last].
 int StaticLandmarksOn(const fs::path& run, const fs::path& seq, int gt_id, const std::string& kind,
                       int first = 0, int last = 1 << 30) {
+  const Sequence sequence = Sequence::Open(seq);
+  const GroundTruth gt = LoadGroundTruth(sequence);
   std::map<int, cv::Mat> masks;
   int n = 0;
   for (const auto& cells : CsvRows(run / "landmarks.csv")) {
     if (cells.size() < 6 || cells[0] != "0" || (!kind.empty() && cells[2] != kind)) continue;
     const int frame = std::stoi(cells[3]);
     if (frame < first || frame > last) continue;
-    if (!masks.count(frame)) {
-      char name[32];
-      std::snprintf(name, sizeof(name), "mask/%06d.png", frame);
-      masks[frame] = cv::imread((seq / name).string(), cv::IMREAD_UNCHANGED);
-      EXPECT_EQ(masks[frame].type(), CV_16U) << seq / name;
-    }
+    if (!masks.count(frame)) masks[frame] = gt.LoadMask(frame, sequence.info().intrinsics);
     const cv::Mat& m = masks[frame];
     const int u = static_cast<int>(std::lround(std::stod(cells[4])));
     const int v = static_cast<int>(std::lround(std::stod(cells[5])));
-    if (m.type() == CV_16U && u >= 0 && v >= 0 && u < m.cols && v < m.rows) {
-      n += m.at<uint16_t>(v, u) == gt_id;
-    }
+    if (u >= 0 && v >= 0 && u < m.cols && v < m.rows) n += m.at<uint16_t>(v, u) == gt_id;
   }
   return n;
 }
