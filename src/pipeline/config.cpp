@@ -234,6 +234,7 @@ void Describe(RegistrationConfig& o, V& v) {
   v("fuse_max_translation_m", o.fuse_max_translation_m);
   v("fuse_max_rotation_deg", o.fuse_max_rotation_deg);
   v("plane_relocalisation", o.plane_relocalisation);
+  v("plane_hypotheses_on_recent_static", o.plane_hypotheses_on_recent_static);
   v("plane_hypothesis_min_lead", o.plane_hypothesis_min_lead);
   v("plane_hypotheses", o.plane_hypotheses);
   v("plane_verification", o.plane_verification);
@@ -265,6 +266,8 @@ void Describe(DetectionOptions& o, V& v) {
   v("min_adjacent_pixels", o.min_adjacent_pixels);
   v("max_adjacent_static_inliers", o.max_adjacent_static_inliers);
   v("min_claimed_fraction", o.min_claimed_fraction);
+  v("whole_claimed_planes", o.whole_claimed_planes);
+  v("whole_plane_min_points", o.whole_plane_min_points);
   v("min_mixed_claims", o.min_mixed_claims);
   v("mixed_inlier_radius_m", o.mixed_inlier_radius_m);
   v("object_extent_margin_m", o.object_extent_margin_m);

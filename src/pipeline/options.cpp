@@ -32,6 +32,7 @@ void DetectionOptions::Check() const {
   JR_CHECK(max_adjacent_size_ratio > 0, "detection.max_adjacent_size_ratio must be > 0");
   JR_CHECK(max_adjacent_static_inliers >= 0, "detection.max_adjacent_static_inliers must be >= 0");
   JR_CHECK(min_claimed_fraction >= 0, "detection.min_claimed_fraction must be >= 0");
+  JR_CHECK(whole_plane_min_points >= 1, "detection.whole_plane_min_points must be >= 1");
   JR_CHECK(min_mixed_claims >= 0, "detection.min_mixed_claims must be >= 0");
   JR_CHECK(mixed_inlier_radius_m > 0, "detection.mixed_inlier_radius_m must be > 0");
   JR_CHECK(object_extent_margin_m >= 0, "detection.object_extent_margin_m must be >= 0");

@@ -77,6 +77,12 @@ struct RegistrationConfig {
   // inliers, as many as the right one; its point matches were worse (median SIFT distance 476
   // against 380). 0: the most inliers win (ties: the cheaper hypothesis). >= 0.
   int plane_hypothesis_min_lead = 2;
+  // The hypotheses use the frame planes that are not inliers of the static registration; with
+  // this, also those whose static landmark was made after the map's last tracked frame: while
+  // an object map is lost, the static keyframes make static landmarks of the object, and once
+  // it stands still they are static inliers, so without this the lost map is tried only in the
+  // frame the object moved.
+  bool plane_hypotheses_on_recent_static = true;
   PlaneHypothesisOptions plane_hypotheses;
   FrameRegistrationOptions plane_verification = DefaultPlaneHypothesisVerification();
   void Check() const;
@@ -118,6 +124,14 @@ struct DetectionOptions {
   // A segment an object map claimed at least this fraction of (inliers, matched segment) and
   // that holds at most max_adjacent_static_inliers static inliers goes to that map as a whole.
   double min_claimed_fraction = 0.25;  // >= 0; above 1 turns it off
+  // ... and so does a plane segment whose plane the object claimed (an inlier of its
+  // registration or of a matched segment) with at least whole_plane_min_points of its points,
+  // whatever fraction that is: a face is one rigid surface. A face that turned into view holds
+  // few inliers (scene 1, frame 25: 6 of 31 points); the rest, left to the static map, became
+  // static landmarks on the box. The points are a second line of evidence: a floor patch next
+  // to the crate of two_objects_simultaneous was an inlier of the crate's planes (frame 82).
+  bool whole_claimed_planes = true;
+  int whole_plane_min_points = 3;  // >= 1
   // A segment holding both static inliers and at least min_mixed_claims inliers of a tracked
   // object (an object touching static surface without a depth jump) is decided point by point
   // against the object's inliers of this frame and the static inliers with no object landmark

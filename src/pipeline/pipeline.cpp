@@ -98,16 +98,11 @@ MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam,
 // none verifies.
 RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intrinsics& cam,
                                              const LandmarkSet& map,
-                                             const RegistrationResult* static_reg,
+                                             const std::unordered_set<int>& static_planes,
                                              const RegistrationConfig& o, uint64_t seed) {
   RegistrationResult best;
   best.reason = "no plane hypothesis verified";
   if (map.planes.size() < 3 || map.points.empty() || f.planes.size() < 3) return best;
-  std::unordered_set<int> static_planes;
-  if (static_reg) {
-    for (const MeasurementLandmark& m : static_reg->plane_inliers)
-      static_planes.insert(m.measurement);
-  }
   std::vector<int> candidates;
   for (int i = 0; i < static_cast<int>(f.planes.size()); ++i) {
     if (!static_planes.count(i)) candidates.push_back(i);
@@ -419,7 +414,8 @@ namespace {
 // of its landmarks in the camera; radius the 90th percentile of their distances to it plus
 // object_extent_margin_m), since newly seen background has no static landmark either:
 //   - whole segments: a segment of which an object claimed at least min_claimed_fraction of the
-//     points goes to that object whole;
+//     points, or whose plane and at least whole_plane_min_points points it claimed
+//     (whole_claimed_planes), goes to that object whole;
 //   - adjacency: a segment touching a claimed one without a depth jump (min_adjacent_pixels),
 //     and not larger than max_adjacent_size_ratio times the object's claimed pixels, joins it;
 //     repeated until nothing changes;
@@ -490,7 +486,14 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     const Segment& seg = f.segments[sg];
     int claimed = 0;
     for (int pt : seg.points) claimed += cls->point_map[static_cast<size_t>(pt)] == seg_map[sg];
-    if (claimed < d.min_claimed_fraction * static_cast<double>(seg.points.size())) continue;
+    // A plane segment whose plane the object claimed too, with some of its points, is that
+    // object's face (one rigid surface).
+    const bool face = d.whole_claimed_planes && seg.plane >= 0 &&
+                      cls->plane_map[static_cast<size_t>(seg.plane)] == seg_map[sg] &&
+                      claimed >= d.whole_plane_min_points;
+    if (!face && claimed < d.min_claimed_fraction * static_cast<double>(seg.points.size())) {
+      continue;
+    }
     if (!near_object(seg, seg_map[sg])) continue;
     assign(seg, seg_map[sg]);
   }
@@ -933,8 +936,21 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     }
     oregs[k] = FuseObjectRegistrations(freg.reg, seg, o.registration, o.min_object_inliers);
     if (!oregs[k].success && o.registration.plane_relocalisation) {
-      const RegistrationResult pl = RegisterByPlaneHypotheses(
-          f, I.cam, all, static_ok ? &sreg.reg : nullptr, o.registration, s + 11);
+      // The frame planes that are the static map's: its plane inliers, except those whose
+      // landmark the static map made while this map was lost (it may have taken the object's
+      // faces then; relocalisation reclaims them).
+      std::unordered_set<int> static_planes;
+      if (static_ok) {
+        for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
+          const auto it = maps_[0].planes().find(m.landmark);
+          const bool recent = o.registration.plane_hypotheses_on_recent_static &&
+                              it != maps_[0].planes().end() &&
+                              it->second.first_frame > tr.last_tracked_frame;
+          if (!recent) static_planes.insert(m.measurement);
+        }
+      }
+      const RegistrationResult pl =
+          RegisterByPlaneHypotheses(f, I.cam, all, static_planes, o.registration, s + 11);
       if (pl.success) {
         oregs[k] = FuseObjectRegistrations(pl, SegmentRegistrationResult{}, o.registration,
                                            o.min_object_inliers);
