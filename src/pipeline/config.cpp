@@ -234,8 +234,8 @@ void Describe(RegistrationConfig& o, V& v) {
   v("fuse_max_translation_m", o.fuse_max_translation_m);
   v("fuse_max_rotation_deg", o.fuse_max_rotation_deg);
   v("plane_relocalisation", o.plane_relocalisation);
-  v("plane_hypotheses_on_recent_static", o.plane_hypotheses_on_recent_static);
   v("plane_hypothesis_min_lead", o.plane_hypothesis_min_lead);
+  v("plane_hypotheses_on_recent_static", o.plane_hypotheses_on_recent_static);
   v("plane_hypotheses", o.plane_hypotheses);
   v("plane_verification", o.plane_verification);
 }

@@ -69,7 +69,7 @@ struct RegistrationConfig {
   // Beyond the paper: an object map that neither registration found (a large rotation leaves
   // SIFT no correct match) is tried under pose hypotheses from triplets of its plane landmarks
   // matched to frame planes (registration/plane_hypotheses.h); each is verified by matching by
-  // projection and RANSAC (plane_verification), and the verified one with most inliers wins.
+  // projection and RANSAC (plane_verification); plane_hypothesis_min_lead picks the winner.
   bool plane_relocalisation = true;
   // Among the verified hypotheses with at most this many inliers fewer than the most, the one
   // whose point inliers have the lowest median descriptor distance wins: a box's faces are
@@ -81,7 +81,11 @@ struct RegistrationConfig {
   // this, also those whose static landmark was made after the map's last tracked frame: while
   // an object map is lost, the static keyframes make static landmarks of the object, and once
   // it stands still they are static inliers, so without this the lost map is tried only in the
-  // frame the object moved.
+  // frame the object moved. (Those also include any second landmark the static map made of a
+  // known surface in that time; the hypotheses take the max_frame_planes largest candidates. An
+  // older landmark within the plane inlier thresholds is no test of that: on scene 1 the boxes
+  // standing beside the red one have their tops in its top's plane, and excluding by it lost the
+  // red box for good.)
   bool plane_hypotheses_on_recent_static = true;
   PlaneHypothesisOptions plane_hypotheses;
   FrameRegistrationOptions plane_verification = DefaultPlaneHypothesisVerification();
@@ -125,11 +129,12 @@ struct DetectionOptions {
   // that holds at most max_adjacent_static_inliers static inliers goes to that map as a whole.
   double min_claimed_fraction = 0.25;  // >= 0; above 1 turns it off
   // ... and so does a plane segment whose plane the object claimed (an inlier of its
-  // registration or of a matched segment) with at least whole_plane_min_points of its points,
-  // whatever fraction that is: a face is one rigid surface. A face that turned into view holds
-  // few inliers (scene 1, frame 25: 6 of 31 points); the rest, left to the static map, became
-  // static landmarks on the box. The points are a second line of evidence: a floor patch next
-  // to the crate of two_objects_simultaneous was an inlier of the crate's planes (frame 82).
+  // registration or of a matched segment) and the static registration did not, with at least
+  // whole_plane_min_points of its points, whatever fraction that is: a face is one rigid surface. A
+  // face that turned into view holds few inliers (scene 1, frame 25: 6 of 31 points); the rest,
+  // left to the static map, became static landmarks on the box. The points are a second line of
+  // evidence: a floor patch next to the crate of two_objects_simultaneous was an inlier of the
+  // crate's planes (frame 82).
   bool whole_claimed_planes = true;
   int whole_plane_min_points = 3;  // >= 1
   // A segment holding both static inliers and at least min_mixed_claims inliers of a tracked

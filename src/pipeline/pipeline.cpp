@@ -91,11 +91,11 @@ MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam,
 }
 
 // Relocalisation of an object map under plane-triplet hypotheses (RegistrationConfig::
-// plane_relocalisation): frame planes that are not inliers of the static registration, matched
-// to the map's plane landmarks; each hypothesis verified by matching by projection and RANSAC.
-// Among the verified hypotheses within plane_hypothesis_min_lead inliers of the most, the one
-// whose point inliers have the lowest median descriptor distance wins; unsuccessful result when
-// none verifies.
+// plane_relocalisation): frame planes not in `static_planes` (the caller's choice of the static
+// registration's plane inliers), matched to the map's plane landmarks; each hypothesis verified by
+// matching by projection and RANSAC. Among the verified hypotheses within plane_hypothesis_min_lead
+// inliers of the most, the one whose point inliers have the lowest median descriptor distance wins;
+// unsuccessful result when none verifies.
 RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intrinsics& cam,
                                              const LandmarkSet& map,
                                              const std::unordered_set<int>& static_planes,
@@ -414,19 +414,21 @@ namespace {
 // of its landmarks in the camera; radius the 90th percentile of their distances to it plus
 // object_extent_margin_m), since newly seen background has no static landmark either:
 //   - whole segments: a segment of which an object claimed at least min_claimed_fraction of the
-//     points, or whose plane and at least whole_plane_min_points points it claimed
-//     (whole_claimed_planes), goes to that object whole;
+//     points, or whose plane (not a static plane inlier) and at least whole_plane_min_points
+//     points it claimed (whole_claimed_planes), goes to that object whole;
 //   - adjacency: a segment touching a claimed one without a depth jump (min_adjacent_pixels),
 //     and not larger than max_adjacent_size_ratio times the object's claimed pixels, joins it;
 //     repeated until nothing changes;
 //   - mixed segments (min_mixed_claims): a segment holding both an object's inliers and static
 //     inliers is decided point by point against this frame's object inliers
 //     (SplitMixedSegment).
-// `static_inlier`: the static registration's point inliers (measurement indices), and
+// `static_inlier` / `static_plane_inlier`: the static registration's point / plane inliers
+// (measurement indices), and
 // `inliers_of_segment` their count per segment. `adjacency` caches SegmentAdjacency for the
 // detection that follows.
 void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
                         const std::unordered_set<int>& static_inlier,
+                        const std::unordered_set<int>& static_plane_inlier,
                         const std::vector<int>& inliers_of_segment,
                         const std::vector<ObjectRegistration>& oregs, const std::vector<Map>& maps,
                         const DetectionOptions& d,
@@ -490,7 +492,7 @@ void ExtendObjectClaims(const FrameFeatures& f, const cv::Mat& depth,
     // object's face (one rigid surface).
     const bool face = d.whole_claimed_planes && seg.plane >= 0 &&
                       cls->plane_map[static_cast<size_t>(seg.plane)] == seg_map[sg] &&
-                      claimed >= d.whole_plane_min_points;
+                      !static_plane_inlier.count(seg.plane) && claimed >= d.whole_plane_min_points;
     if (!face && claimed < d.min_claimed_fraction * static_cast<double>(seg.points.size())) {
       continue;
     }
@@ -1046,13 +1048,16 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   }
   std::optional<std::map<std::pair<int, int>, int>> adjacency;  // computed when first needed
   if (static_ok && o.detection.grow_to_adjacent && !f.segment_labels.empty()) {
-    ExtendObjectClaims(f, depth, static_inlier, static_inliers_of_segment, oregs, maps_,
-                       o.detection, &adjacency, &cls);
+    std::unordered_set<int> static_plane_inlier;
+    for (const auto& m : sreg.reg.plane_inliers) static_plane_inlier.insert(m.measurement);
+    ExtendObjectClaims(f, depth, static_inlier, static_plane_inlier, static_inliers_of_segment,
+                       oregs, maps_, o.detection, &adjacency, &cls);
   }
   // Beyond the paper: while an object map is lost its measurements fall to the static map, and
   // the static keyframes of that time make static landmarks of them; such a landmark stays a
-  // static inlier while the object stands still, so it keeps the object's plane out of the
-  // relocalisation hypotheses and grows the static map on the object. An object map that
+  // static inlier while the object stands still (the plane hypotheses still try its planes:
+  // RegistrationConfig::plane_hypotheses_on_recent_static), and it grows the static map on the
+  // object and keeps the object's segments static. An object map that
   // relocalises in this frame takes them back: the static landmarks created since its last
   // tracked frame that are static inliers of its own registration inliers of this frame leave
   // the static map, with the static keyframe segments mostly made of them (as (a) does at

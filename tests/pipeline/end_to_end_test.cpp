@@ -330,9 +330,9 @@ bool HasEvent(const RunSummary& s, const std::string& text) {
 }
 
 // paper_scene1_desk_discrete's first 50 frames, rendered once, run once with the default config
-// (BA sync, seed 0). The box turns in place at frame 25 (by 40 deg) and at frame 45 (by 50 deg,
-// while the camera jumps); at 45 SIFT finds no correct match between the new view and the box's
-// map.
+// (BA sync, RunOn's seed 5). The box turns in place at frame 25 (by 40 deg) and at frame 45 (by 50
+// deg, while the camera jumps); at 45 SIFT finds no correct match between the new view and the
+// box's map.
 class EndToEndScene1Turns : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -394,9 +394,10 @@ TEST_F(EndToEndScene1Turns, PlaneHypothesesFindTheBoxWithinTwoFramesOfItsFiftyDe
 // frame 45. On run seed 0 (the acceptance runs' seed) the best hypothesis at 45 verifies with one
 // inlier too few, and the box is found at 47 with the rule and not at all without it.
 TEST_F(EndToEndScene1Turns, PlaneHypothesesAlsoUseTheFacesTheStaticMapTookWhileTheBoxWasLost) {
-  RunOn(Dir() / "seq", Dir() / "seed0", {}, 0);
+  const RunSummary with = RunOn(Dir() / "seq", Dir() / "seed0", {}, 0);
   RunOn(Dir() / "seq", Dir() / "old_static",
         {"registration.plane_hypotheses_on_recent_static=false"}, 0);
+  EXPECT_TRUE(HasEvent(with, "(plane hypotheses)"));
   Eval(Dir() / "seed0", Dir() / "seq");
   Eval(Dir() / "old_static", Dir() / "seq");
   const auto a = ObjectErrors(Dir() / "seed0", 1), b = ObjectErrors(Dir() / "old_static", 1);
@@ -489,9 +490,10 @@ TEST_F(EndToEndTwoObjects, MixedSegmentsKeepTheCanApartFromTheStaticCan) {
 // A segment an object map claimed a quarter of (detection.min_claimed_fraction), or whose plane
 // and 3 points it claimed (detection.whole_claimed_planes), that holds no static inlier and lies
 // within the object's extent, goes to the object whole: the crate's faces its registration did
-// not reach. Measured without either rule on run seeds 0, 1, 2, 5: crate F1 0.997-0.998 with
-// them, 0.939-0.965 without; its map's contamination 0.0% either way. On this run (seed 5)
-// the crate is 0.998 with both, 0.986 with the plane rule alone, 0.942 with neither.
+// not reach. Measured before the plane rule existed, run seeds 0, 1, 2, 5: crate F1 0.997-0.998
+// with the fraction rule, 0.939-0.965 without; its map's contamination 0.0% either way. On this
+// run (seed 5) the crate is 0.998 with both rules, 0.986 with the plane rule alone, 0.942 with
+// neither.
 TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContamination) {
   RunOn(Dir() / "seq", Dir() / "inliers",
         {"detection.min_claimed_fraction=2", "detection.whole_claimed_planes=false"});
