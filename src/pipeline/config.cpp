@@ -236,6 +236,7 @@ void Describe(RegistrationConfig& o, V& v) {
   v("plane_relocalisation", o.plane_relocalisation);
   v("plane_hypothesis_min_lead", o.plane_hypothesis_min_lead);
   v("plane_hypotheses_on_recent_static", o.plane_hypotheses_on_recent_static);
+  v("plane_verification_views", o.plane_verification_views);
   v("plane_hypotheses", o.plane_hypotheses);
   v("plane_verification", o.plane_verification);
 }

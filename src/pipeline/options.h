@@ -87,6 +87,11 @@ struct RegistrationConfig {
   // standing beside the red one have their tops in its top's plane, and excluding by it lost the
   // red box for good.)
   bool plane_hypotheses_on_recent_static = true;
+  // The verification's matching by projection compares a frame point with every keyframe's
+  // descriptor of a landmark (its nearest counts; the ratio test is between landmarks), not
+  // only the creating one's: after a turn the creating view may be the furthest. Scene 1, run
+  // seed 0, frame 45: the right hypothesis verified with 9 inliers instead of 7 (8 needed).
+  bool plane_verification_views = true;
   PlaneHypothesisOptions plane_hypotheses;
   FrameRegistrationOptions plane_verification = DefaultPlaneHypothesisVerification();
   void Check() const;

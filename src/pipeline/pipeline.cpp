@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <future>
+#include <opencv2/core.hpp>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
@@ -97,7 +98,7 @@ MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam,
 // inliers of the most, the one whose point inliers have the lowest median descriptor distance wins;
 // unsuccessful result when none verifies.
 RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intrinsics& cam,
-                                             const LandmarkSet& map,
+                                             const LandmarkSet& map, const ViewDescriptors* views,
                                              const std::unordered_set<int>& static_planes,
                                              const RegistrationConfig& o, uint64_t seed) {
   RegistrationResult best;
@@ -120,7 +121,8 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   std::vector<Verified> verified;
   for (size_t h = 0; h < hyps.size(); ++h) {
     const Rigid3& T = hyps[h].map_from_camera;
-    const std::vector<DescriptorMatch> matches = MatchByProjection(f, map, T, cam, v.projection);
+    const std::vector<DescriptorMatch> matches =
+        MatchByProjection(f, map, T, cam, v.projection, views);
     const std::vector<IndexPair> planes = MatchPlanes(f.planes, map.planes, T, v.predicted_planes);
     RegistrationResult r = RegisterMatches(f, cam, map, matches, planes, v.ransac, seed + h);
     // Median descriptor distance of the point inliers: the texture decides what the planes'
@@ -951,8 +953,25 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
           if (!recent) static_planes.insert(m.measurement);
         }
       }
+      // Every keyframe's descriptor of each landmark (plane_verification_views).
+      ViewDescriptors views;
+      if (o.registration.plane_verification_views) {
+        std::unordered_map<LandmarkId, int> index;
+        for (int i = 0; i < static_cast<int>(all.points.size()); ++i) index[all.points[i].id] = i;
+        std::vector<cv::Mat> rows;
+        for (const Keyframe& kf : maps_[k].keyframes()) {
+          for (size_t j = 0; j < kf.point_landmark.size(); ++j) {
+            const auto it = index.find(kf.point_landmark[j]);
+            if (it == index.end()) continue;
+            rows.push_back(kf.descriptors.row(static_cast<int>(j)));
+            views.owner.push_back(it->second);
+          }
+        }
+        if (!rows.empty()) cv::vconcat(rows, views.descriptors);
+      }
       const RegistrationResult pl =
-          RegisterByPlaneHypotheses(f, I.cam, all, static_planes, o.registration, s + 11);
+          RegisterByPlaneHypotheses(f, I.cam, all, views.owner.empty() ? nullptr : &views,
+                                    static_planes, o.registration, s + 11);
       if (pl.success) {
         oregs[k] = FuseObjectRegistrations(pl, SegmentRegistrationResult{}, o.registration,
                                            o.min_object_inliers);

@@ -124,9 +124,18 @@ struct ProjectionMatchOptions {
 // Prediction-based matching: projects the landmarks with the predicted pose and matches each
 // frame point to the descriptor-nearest landmark within the radius (one-to-one per landmark).
 // query = FrameFeatures::points index, train = LandmarkSet::points index.
+// `views` (optional): more descriptors of the landmarks (rows of views->descriptors, row r
+// belonging to LandmarkSet::points index views->owner[r]), e.g. from every keyframe that observed
+// them; a landmark's distance is then its nearest descriptor's, and the ratio test is between
+// landmarks.
+struct ViewDescriptors {
+  cv::Mat descriptors;     // CV_32F, one row per view
+  std::vector<int> owner;  // per row: LandmarkSet::points index
+};
 std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame, const LandmarkSet& map,
                                                const Rigid3& map_from_camera,
                                                const Intrinsics& camera,
-                                               const ProjectionMatchOptions& options);
+                                               const ProjectionMatchOptions& options,
+                                               const ViewDescriptors* views = nullptr);
 
 }  // namespace jr

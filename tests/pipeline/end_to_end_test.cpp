@@ -271,7 +271,11 @@ TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
 TEST(EndToEndScene1, ARelocalisedObjectTakesBackWhatTheStaticMapTookWhileItWasLost) {
   test::TempDir tmp;
   Render("paper_scene1_desk_discrete", 40, tmp / "seq");
-  const std::vector<std::string> fast = FastPresetSets();
+  // Verifying plane hypotheses against every view's descriptors finds the box at frame 36 in
+  // this run (plane hypotheses), so the loss the test needs comes from the creating descriptors
+  // only.
+  std::vector<std::string> fast = FastPresetSets();
+  fast.push_back("registration.plane_verification_views=false");
   std::vector<std::string> keep = fast;
   keep.push_back("detection.reclaim_on_relocalisation=false");
   const RunSummary with = RunOn(tmp / "seq", tmp / "reclaim", fast);
@@ -391,12 +395,17 @@ TEST_F(EndToEndScene1Turns, PlaneHypothesesFindTheBoxWithinTwoFramesOfItsFiftyDe
 // plane landmarks of its faces, and those faces are static inliers from frame 46 on. The
 // hypotheses also use such planes when their landmark is newer than the box map's last tracked
 // frame (registration.plane_hypotheses_on_recent_static); without that the box is tried only in
-// frame 45. On run seed 0 (the acceptance runs' seed) the best hypothesis at 45 verifies with one
-// inlier too few, and the box is found at 47 with the rule and not at all without it.
+// frame 45. On run seed 0 (the acceptance runs' seed), verifying against the creating
+// descriptors only (registration.plane_verification_views off), the best hypothesis at 45
+// verifies with one inlier too few, and the box is found at 47 with the rule and not at all
+// without it. (With every view's descriptor it verifies at 45 with 9.)
 TEST_F(EndToEndScene1Turns, PlaneHypothesesAlsoUseTheFacesTheStaticMapTookWhileTheBoxWasLost) {
-  const RunSummary with = RunOn(Dir() / "seq", Dir() / "seed0", {}, 0);
+  const RunSummary with =
+      RunOn(Dir() / "seq", Dir() / "seed0", {"registration.plane_verification_views=false"}, 0);
   RunOn(Dir() / "seq", Dir() / "old_static",
-        {"registration.plane_hypotheses_on_recent_static=false"}, 0);
+        {"registration.plane_verification_views=false",
+         "registration.plane_hypotheses_on_recent_static=false"},
+        0);
   EXPECT_TRUE(HasEvent(with, "(plane hypotheses)"));
   Eval(Dir() / "seed0", Dir() / "seq");
   Eval(Dir() / "old_static", Dir() / "seq");
@@ -430,15 +439,20 @@ TEST_F(EndToEndScene1Turns, AFaceWhosePlaneTheBoxClaimedGoesToTheBoxWhole) {
 }
 
 // On run seed 1, without the whole-plane rule (whose new landmarks at frame 25 change what
-// verifies at 45), two hypotheses verify at the 50 deg turn with 8 inliers each: the right pose
-// and one turned by 120 deg (a box's faces are symmetric as planes). The one whose point inliers
-// match best (lowest median descriptor distance; registration.plane_hypothesis_min_lead) is the
-// right one; the most-inliers rule alone keeps the first, and the box's map goes on at the wrong
-// pose. (With the default config, seeds 0-7 give the same poses under either rule.)
+// verifies at 45) and verifying against the creating descriptors only
+// (registration.plane_verification_views off), two hypotheses verify at the 50 deg turn with 8
+// inliers each: the right pose and one turned by 120 deg (a box's faces are symmetric as planes).
+// The one whose point inliers match best (lowest median descriptor distance;
+// registration.plane_hypothesis_min_lead) is the right one; the most-inliers rule alone keeps the
+// first, and the box's map goes on at the wrong pose. (With the whole-plane rule, seeds 0-7 gave
+// the same poses under either rule; so does seed 1 with the all-views verification alone.)
 TEST_F(EndToEndScene1Turns, DescriptorDistanceDecidesBetweenSymmetricPlaneHypotheses) {
-  RunOn(Dir() / "seq", Dir() / "lead", {"detection.whole_claimed_planes=false"}, 1);
-  RunOn(Dir() / "seq", Dir() / "most",
-        {"detection.whole_claimed_planes=false", "registration.plane_hypothesis_min_lead=0"}, 1);
+  const std::vector<std::string> old = {"detection.whole_claimed_planes=false",
+                                        "registration.plane_verification_views=false"};
+  std::vector<std::string> most = old;
+  most.push_back("registration.plane_hypothesis_min_lead=0");
+  RunOn(Dir() / "seq", Dir() / "lead", old, 1);
+  RunOn(Dir() / "seq", Dir() / "most", most, 1);
   Eval(Dir() / "lead", Dir() / "seq");
   Eval(Dir() / "most", Dir() / "seq");
   const auto a = ObjectErrors(Dir() / "lead", 1), b = ObjectErrors(Dir() / "most", 1);

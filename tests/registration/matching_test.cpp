@@ -180,5 +180,51 @@ TEST(Matching, ByProjectionWithPredictedPose) {
   EXPECT_EQ(correct, static_cast<int>(matches.size()));
 }
 
+// A landmark's other views (ViewDescriptors): the frame shows each landmark as one of its views
+// saw it, not as its creating descriptor; with the views every landmark matches, without them
+// none does. The ratio test is between landmarks: two views of one landmark near the query do
+// not make it ambiguous.
+TEST(Matching, ByProjectionComparesEveryViewOfALandmark) {
+  Rng rng(8);
+  const Intrinsics K;
+  const Rigid3 T = test::RandomPose(rng);
+  LandmarkSet map;
+  FrameFeatures frame;
+  const int n = 100;
+  map.descriptors = test::RandomDescriptors(rng, n);
+  const cv::Mat seen = test::RandomDescriptors(rng, n);  // how a later keyframe saw them
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector2d uv;
+    double z;
+    PointLandmark l;
+    test::RandomVisiblePoint(rng, K, T, &uv, &z, &l.p_in_map);
+    l.id = i;
+    map.points.push_back(l);
+    PointMeasurement m;
+    m.uv = uv;
+    m.has_depth = true;
+    m.p_in_camera = K.Backproject(uv.x(), uv.y(), z);
+    frame.points.push_back(m);
+  }
+  frame.descriptors = test::PerturbDescriptors(rng, seen, 4.0);
+  ProjectionMatchOptions o;
+  o.radius_px = 400.0;  // every landmark is a candidate of every point: the ratio test decides
+  o.ratio = 0.8;
+  ViewDescriptors views;
+  cv::vconcat(seen, test::PerturbDescriptors(rng, seen, 2.0), views.descriptors);
+  for (int copy = 0; copy < 2; ++copy)
+    for (int i = 0; i < n; ++i) views.owner.push_back(i);
+  const auto with = MatchByProjection(frame, map, T, K, o, &views);
+  int correct = 0;
+  for (const auto& m : with) correct += m.query == m.train;
+  EXPECT_GE(correct, 95);
+  EXPECT_EQ(correct, static_cast<int>(with.size()));
+  int chance = 0;
+  for (const auto& m : MatchByProjection(frame, map, T, K, o)) chance += m.query == m.train;
+  EXPECT_LE(chance, 5);
+  views.owner.pop_back();
+  EXPECT_THROW(MatchByProjection(frame, map, T, K, o, &views), Error);
+}
+
 }  // namespace
 }  // namespace jr
