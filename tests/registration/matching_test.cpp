@@ -151,6 +151,25 @@ TEST(Matching, PlanesUnderPoseHypothesis) {
   EXPECT_TRUE(MatchPlanes(meas, lms, wrong, {}).empty());
 }
 
+// `n` random points visible from map_from_camera T: landmarks (ids from first_id) and their
+// 3D measurements at the same pixels, in the same order.
+void AddVisiblePoints(Rng& rng, const Intrinsics& K, const Rigid3& T, int n, int first_id,
+                      LandmarkSet* map, FrameFeatures* frame) {
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector2d uv;
+    double z;
+    PointLandmark l;
+    test::RandomVisiblePoint(rng, K, T, &uv, &z, &l.p_in_map);
+    l.id = first_id + i;
+    map->points.push_back(l);
+    PointMeasurement m;
+    m.uv = uv;
+    m.has_depth = true;
+    m.p_in_camera = K.Backproject(uv.x(), uv.y(), z);
+    frame->points.push_back(m);
+  }
+}
+
 TEST(Matching, ByProjectionWithPredictedPose) {
   Rng rng(6);
   const Intrinsics K;
@@ -158,19 +177,7 @@ TEST(Matching, ByProjectionWithPredictedPose) {
   LandmarkSet map;
   FrameFeatures frame;
   map.descriptors = test::RandomDescriptors(rng, 300);
-  for (int i = 0; i < 300; ++i) {
-    Eigen::Vector2d uv;
-    double z;
-    PointLandmark l;
-    test::RandomVisiblePoint(rng, K, T, &uv, &z, &l.p_in_map);
-    l.id = 1000 + i;
-    map.points.push_back(l);
-    PointMeasurement m;
-    m.uv = uv;
-    m.has_depth = true;
-    m.p_in_camera = K.Backproject(uv.x(), uv.y(), z);
-    frame.points.push_back(m);
-  }
+  AddVisiblePoints(rng, K, T, 300, 1000, &map, &frame);
   frame.descriptors = test::PerturbDescriptors(rng, map.descriptors, 4.0);
   const Rigid3 predicted = T * test::RandomPose(rng, 0.5, 0.01);
   const auto matches = MatchByProjection(frame, map, predicted, K, {});
@@ -193,19 +200,7 @@ TEST(Matching, ByProjectionComparesEveryViewOfALandmark) {
   const int n = 100;
   map.descriptors = test::RandomDescriptors(rng, n);
   const cv::Mat seen = test::RandomDescriptors(rng, n);  // how a later keyframe saw them
-  for (int i = 0; i < n; ++i) {
-    Eigen::Vector2d uv;
-    double z;
-    PointLandmark l;
-    test::RandomVisiblePoint(rng, K, T, &uv, &z, &l.p_in_map);
-    l.id = i;
-    map.points.push_back(l);
-    PointMeasurement m;
-    m.uv = uv;
-    m.has_depth = true;
-    m.p_in_camera = K.Backproject(uv.x(), uv.y(), z);
-    frame.points.push_back(m);
-  }
+  AddVisiblePoints(rng, K, T, n, 0, &map, &frame);
   frame.descriptors = test::PerturbDescriptors(rng, seen, 4.0);
   ProjectionMatchOptions o;
   o.radius_px = 400.0;  // every landmark is a candidate of every point: the ratio test decides
