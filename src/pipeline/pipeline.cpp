@@ -91,14 +91,35 @@ MatchedRegistration RegisterToMap(const FrameFeatures& f, const Intrinsics& cam,
   return m;
 }
 
+// Every keyframe's descriptor of each landmark of `map`, from `source`, the map it was built from
+// (RegistrationConfig::plane_verification_views).
+ViewDescriptors KeyframeViews(const Map& source, const LandmarkSet& map) {
+  ViewDescriptors views;
+  std::unordered_map<LandmarkId, int> index;
+  for (int i = 0; i < static_cast<int>(map.points.size()); ++i) index[map.points[i].id] = i;
+  std::vector<cv::Mat> rows;
+  for (const Keyframe& kf : source.keyframes()) {
+    for (size_t j = 0; j < kf.point_landmark.size(); ++j) {
+      const auto it = index.find(kf.point_landmark[j]);
+      if (it == index.end()) continue;
+      rows.push_back(kf.descriptors.row(static_cast<int>(j)));
+      views.owner.push_back(it->second);
+    }
+  }
+  if (!rows.empty()) cv::vconcat(rows, views.descriptors);
+  return views;
+}
+
 // Relocalisation of an object map under plane-triplet hypotheses (RegistrationConfig::
 // plane_relocalisation): frame planes not in `static_planes` (the caller's choice of the static
 // registration's plane inliers), matched to the map's plane landmarks; each hypothesis verified by
 // matching by projection and RANSAC. Among the verified hypotheses within plane_hypothesis_min_lead
 // inliers of the most, the one whose point inliers have the lowest median descriptor distance wins;
-// unsuccessful result when none verifies.
+// unsuccessful result when none verifies. With plane_verification_views the matching also
+// compares every keyframe's descriptor of a landmark (KeyframeViews of `source`, built only when
+// there are hypotheses).
 RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intrinsics& cam,
-                                             const LandmarkSet& map, const ViewDescriptors* views,
+                                             const Map& source, const LandmarkSet& map,
                                              const std::unordered_set<int>& static_planes,
                                              const RegistrationConfig& o, uint64_t seed) {
   RegistrationResult best;
@@ -114,6 +135,9 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   const std::vector<PlaneHypothesis> hyps =
       PlaneTripletHypotheses(f.planes, candidates, map.planes, centroid, o.plane_hypotheses);
   const FrameRegistrationOptions& v = o.plane_verification;
+  ViewDescriptors views;
+  if (!hyps.empty() && o.plane_verification_views) views = KeyframeViews(source, map);
+  const ViewDescriptors* extra = views.owner.empty() ? nullptr : &views;
   struct Verified {
     RegistrationResult reg;
     double median_distance;
@@ -122,7 +146,7 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   for (size_t h = 0; h < hyps.size(); ++h) {
     const Rigid3& T = hyps[h].map_from_camera;
     const std::vector<DescriptorMatch> matches =
-        MatchByProjection(f, map, T, cam, v.projection, views);
+        MatchByProjection(f, map, T, cam, v.projection, extra);
     const std::vector<IndexPair> planes = MatchPlanes(f.planes, map.planes, T, v.predicted_planes);
     RegistrationResult r = RegisterMatches(f, cam, map, matches, planes, v.ransac, seed + h);
     // Median descriptor distance of the point inliers: the texture decides what the planes'
@@ -953,25 +977,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
           if (!recent) static_planes.insert(m.measurement);
         }
       }
-      // Every keyframe's descriptor of each landmark (plane_verification_views).
-      ViewDescriptors views;
-      if (o.registration.plane_verification_views) {
-        std::unordered_map<LandmarkId, int> index;
-        for (int i = 0; i < static_cast<int>(all.points.size()); ++i) index[all.points[i].id] = i;
-        std::vector<cv::Mat> rows;
-        for (const Keyframe& kf : maps_[k].keyframes()) {
-          for (size_t j = 0; j < kf.point_landmark.size(); ++j) {
-            const auto it = index.find(kf.point_landmark[j]);
-            if (it == index.end()) continue;
-            rows.push_back(kf.descriptors.row(static_cast<int>(j)));
-            views.owner.push_back(it->second);
-          }
-        }
-        if (!rows.empty()) cv::vconcat(rows, views.descriptors);
-      }
       const RegistrationResult pl =
-          RegisterByPlaneHypotheses(f, I.cam, all, views.owner.empty() ? nullptr : &views,
-                                    static_planes, o.registration, s + 11);
+          RegisterByPlaneHypotheses(f, I.cam, maps_[k], all, static_planes, o.registration, s + 11);
       if (pl.success) {
         oregs[k] = FuseObjectRegistrations(pl, SegmentRegistrationResult{}, o.registration,
                                            o.min_object_inliers);

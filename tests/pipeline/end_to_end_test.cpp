@@ -375,9 +375,9 @@ RunSummary* EndToEndScene1Turns::summary_ = nullptr;
 // Pose hypotheses from triplets of the box's faces (registration.plane_relocalisation), verified
 // by matching by projection, find the box within two frames of its 50 deg turn (this run, seed 5:
 // at 45); without them it stays lost. Measured on the acceptance render's first 50 frames, run
-// seeds 0-7: found at frame 45 on seeds 1-7 and at 47 on seed 0 (at 45 its best hypothesis
-// verified with 7 inliers, one short of min_object_inliers), pose errors 5-6 mm and 0.3-0.7 deg
-// from then on.
+// seeds 0-7, before the all-views verification (registration.plane_verification_views): found at
+// frame 45 on seeds 1-7 and at 47 on seed 0 (at 45 its best hypothesis verified with 7 inliers,
+// one short of min_object_inliers), pose errors 5-6 mm and 0.3-0.7 deg from then on.
 TEST_F(EndToEndScene1Turns, PlaneHypothesesFindTheBoxWithinTwoFramesOfItsFiftyDegreeTurn) {
   RunOn(Dir() / "seq", Dir() / "none", {"registration.plane_relocalisation=false"});
   Eval(Dir() / "none", Dir() / "seq");
@@ -414,6 +414,21 @@ TEST_F(EndToEndScene1Turns, PlaneHypothesesAlsoUseTheFacesTheStaticMapTookWhileT
   ASSERT_GT(found, 45) << "found in the turn's own frame: the test needs a later relocalisation";
   ExpectBoxRightFrom(a, found);
   EXPECT_EQ(FirstFoundAfterTheTurn(b), -1);
+}
+
+// The verification compares every keyframe's descriptor of a landmark
+// (registration.plane_verification_views): on run seed 0 the right hypothesis at frame 45 then
+// verifies with 9 inliers (7 with the creating descriptors only, one short), so the box is found
+// in the turn's own frame instead of at 47.
+TEST_F(EndToEndScene1Turns, EveryViewOfALandmarkVerifiesTheBoxInTheTurnsOwnFrame) {
+  RunOn(Dir() / "seq", Dir() / "views", {}, 0);
+  RunOn(Dir() / "seq", Dir() / "creating", {"registration.plane_verification_views=false"}, 0);
+  Eval(Dir() / "views", Dir() / "seq");
+  Eval(Dir() / "creating", Dir() / "seq");
+  const auto a = ObjectErrors(Dir() / "views", 1), b = ObjectErrors(Dir() / "creating", 1);
+  EXPECT_EQ(FirstFoundAfterTheTurn(a), 45);
+  ExpectBoxRightFrom(a, 45);
+  EXPECT_GT(FirstFoundAfterTheTurn(b), 45);
 }
 
 // At frame 25 the box turns a face into view that its map has no landmark of: 6 of that plane

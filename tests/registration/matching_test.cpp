@@ -203,7 +203,7 @@ TEST(Matching, ByProjectionComparesEveryViewOfALandmark) {
   AddVisiblePoints(rng, K, T, n, 0, &map, &frame);
   frame.descriptors = test::PerturbDescriptors(rng, seen, 4.0);
   ProjectionMatchOptions o;
-  o.radius_px = 400.0;  // every landmark is a candidate of every point: the ratio test decides
+  o.radius_px = 400.0;  // most landmarks are candidates of every point: the ratio test decides
   o.ratio = 0.8;
   ViewDescriptors views;
   cv::vconcat(seen, test::PerturbDescriptors(rng, seen, 2.0), views.descriptors);
