@@ -52,6 +52,14 @@ struct MapTrack {
 
 // Frame-based registration with the candidate matches kept (detection needs the measurements
 // that matched a static landmark, inliers or not).
+// Whether landmark `id` of `landmarks` (a map's points() or planes()) exists and was created
+// after `frame`, e.g. by the static map while an object map was lost.
+template <typename Landmarks>
+bool CreatedAfter(const Landmarks& landmarks, LandmarkId id, int frame) {
+  const auto it = landmarks.find(id);
+  return it != landmarks.end() && it->second.first_frame > frame;
+}
+
 struct MatchedRegistration {
   RegistrationResult reg;
   LandmarkSet set;
@@ -970,10 +978,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       std::unordered_set<int> static_planes;
       if (static_ok) {
         for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
-          const auto it = maps_[0].planes().find(m.landmark);
           const bool recent = o.registration.plane_hypotheses_on_recent_static &&
-                              it != maps_[0].planes().end() &&
-                              it->second.first_frame > tr.last_tracked_frame;
+                              CreatedAfter(maps_[0].planes(), m.landmark, tr.last_tracked_frame);
           if (!recent) static_planes.insert(m.measurement);
         }
       }
@@ -1090,10 +1096,6 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   // detection). Only its inliers: a wrong relocalisation removes little.
   if (static_ok && o.detection.reclaim_on_relocalisation) {
     std::vector<LandmarkId> points, planes;
-    auto created_since = [](const auto& landmarks, LandmarkId id, int frame) {
-      auto it = landmarks.find(id);
-      return it != landmarks.end() && it->second.first_frame > frame;
-    };
     for (size_t k = 1; k < oregs.size(); ++k) {
       const MapTrack& tr = I.tracks[k];
       if (!oregs[k].success || tr.tracked_last) continue;
@@ -1102,13 +1104,13 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       for (const auto& m : oregs[k].plane_inliers) plane_in.insert(m.measurement);
       for (const MeasurementLandmark& m : sreg.reg.point_inliers) {
         if (point_in.count(m.measurement) &&
-            created_since(maps_[0].points(), m.landmark, tr.last_tracked_frame)) {
+            CreatedAfter(maps_[0].points(), m.landmark, tr.last_tracked_frame)) {
           points.push_back(m.landmark);
         }
       }
       for (const MeasurementLandmark& m : sreg.reg.plane_inliers) {
         if (plane_in.count(m.measurement) &&
-            created_since(maps_[0].planes(), m.landmark, tr.last_tracked_frame)) {
+            CreatedAfter(maps_[0].planes(), m.landmark, tr.last_tracked_frame)) {
           planes.push_back(m.landmark);
         }
       }
