@@ -2,13 +2,19 @@
 // textures and Kinect depth noise, generated here with a fixed seed (tests/frontend/
 // synthetic_scene.h): points (SIFT, both presets), planes (the three AHC phases as counters; with
 // the colour image, as the front end calls it),
-// depth segments, segment grouping, VLAD, and the whole front end with 1 and 2 threads.
+// depth segments, segment grouping, VLAD, and the whole front end with 1 and 2 threads; and plane
+// extraction on the shipped scenes' rendered frames (BM_PlanesScenes).
 // OpenCV's own thread pool is set to 1 thread so that "threads" means the front end's threads.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <opencv2/core/utility.hpp>
 
+#include "bench/scene_frames.h"
 #include "bench/tuned_main.h"
+#include "core/host_probe.h"
+#include "core/timer.h"
+#include "frontend/depth_util.h"
 #include "frontend/frontend.h"
 #include "frontend/procedural.h"
 #include "tests/frontend/synthetic_scene.h"
@@ -72,6 +78,7 @@ void BM_Planes(benchmark::State& state) {
   double init = 0, merge = 0, refine = 0;
   size_t planes = 0;
   PlaneWorkspace ws;
+  const double probe_before_ms = HostProbeDefaultMs();
   for (auto _ : state) {
     const PlaneResult r = ExtractPlanes(Depth(), Intr(), PlaneOptions(), &ws, Frame().bgr);
     init += r.init_ms;
@@ -84,6 +91,7 @@ void BM_Planes(benchmark::State& state) {
   state.counters["merge_ms"] = merge / n;
   state.counters["refine_ms"] = refine / n;
   state.counters["planes"] = static_cast<double>(planes);
+  state.counters["host_probe_ms"] = 0.5 * (probe_before_ms + HostProbeDefaultMs());
 }
 BENCHMARK(BM_Planes)->Unit(benchmark::kMillisecond);
 
@@ -109,6 +117,64 @@ void BM_PlanesPlainNodeFits(benchmark::State& state) {
   state.counters["merge_ms"] = merge / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_PlanesPlainNodeFits)->Unit(benchmark::kMillisecond);
+
+// Plane extraction on the shipped scenes' rendered frames (bench/scene_frames.h: the first 60
+// frames of each, noise on), with the front end's default options and depth range: issue 4's
+// 20 ms line on the frames the pipeline sees, next to BM_Planes' synthetic room. One iteration
+// is one pass over all frames, after an untimed warm-up pass; the counters are per frame over
+// every timed pass (median, 95th percentile, maximum; phases as medians). Arguments: the scene
+// (bench/scene_frames.h, kScenes) and whether one PlaneWorkspace is kept across frames (1) or
+// each call allocates its own (0, as ExtractFrameFeatures calls it).
+void BM_PlanesScenes(benchmark::State& state) {
+  Intrinsics intr;
+  const std::vector<RgbdFrame>& frames = bench::SceneFrames(bench::kScenes[state.range(0)], &intr);
+  const FrontendOptions fo;
+  std::vector<cv::Mat> depths;
+  for (const RgbdFrame& f : frames) {
+    depths.push_back(SanitizeDepth(f.depth, fo.min_depth_m, fo.max_depth_m));
+  }
+  PlaneWorkspace ws;
+  PlaneWorkspace* wsp = state.range(1) != 0 ? &ws : nullptr;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    benchmark::DoNotOptimize(ExtractPlanes(depths[i], intr, fo.planes, wsp, frames[i].rgb));
+  }
+  std::vector<double> total, init, merge, refine;
+  double planes = 0;
+  // How fast the host is around the timed passes (core/host_probe.h, as bench_pipeline takes it):
+  // on this VM the same code's times swing with it by up to 2x.
+  const double probe_before_ms = HostProbeDefaultMs();
+  for (auto _ : state) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+      Timer timer;
+      const PlaneResult r = ExtractPlanes(depths[i], intr, fo.planes, wsp, frames[i].rgb);
+      total.push_back(timer.ElapsedMs());
+      init.push_back(r.init_ms);
+      merge.push_back(r.merge_ms);
+      refine.push_back(r.refine_ms);
+      planes += static_cast<double>(r.planes.size());
+    }
+  }
+  const auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
+  };
+  state.counters["host_probe_ms"] = 0.5 * (probe_before_ms + HostProbeDefaultMs());
+  state.SetItemsProcessed(static_cast<int64_t>(total.size()));
+  state.counters["frames"] = static_cast<double>(frames.size());
+  state.counters["frame_median_ms"] = quantile(total, 0.5);
+  state.counters["frame_p95_ms"] = quantile(total, 0.95);
+  state.counters["frame_max_ms"] = quantile(total, 1.0);
+  state.counters["init_median_ms"] = quantile(init, 0.5);
+  state.counters["merge_median_ms"] = quantile(merge, 0.5);
+  state.counters["refine_median_ms"] = quantile(refine, 0.5);
+  state.counters["planes_mean"] = total.empty() ? 0.0 : planes / static_cast<double>(total.size());
+}
+BENCHMARK(BM_PlanesScenes)
+    ->ArgNames({"scene", "workspace"})
+    ->ArgsProduct({benchmark::CreateDenseRange(0, bench::kNumScenes - 1, 1), {1, 0}})
+    ->Iterations(2)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_DepthSegments(benchmark::State& state) {
   const PlaneResult planes = ExtractPlanes(Depth(), Intr(), PlaneOptions());

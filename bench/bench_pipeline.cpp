@@ -5,10 +5,8 @@
 // end overlaps: overlap_frontend), per-stage median / p95 ms, CPU ms per frame (user + system of
 // the whole process, so the BA thread counts), and rss_growth_mb (the largest resident set after a
 // frame minus the resident set before the first, i.e. what the pipeline holds; the frames of
-// every scene are already in memory). Each scene is rendered once (noise on) into
-// $TMPDIR/jr_bench_pipeline/<scene> (rendered again when its renderer version is not the current
-// one) and its frames are loaded into memory before timing, so disk reads are not measured.
-//   JR_BENCH_FRAMES=N limits the frames per scene (default 60).
+// every scene are already in memory). The scenes' frames come from bench/scene_frames.h (rendered
+// once, loaded into memory before timing; JR_BENCH_FRAMES=N limits the frames per scene).
 //   JR_BENCH_SET="k=v k=v" adds config overrides (as `jointrecon run --set`) to every BM_Pipeline
 //   variant, for A/B measurements of an option.
 // The per-stage benchmarks of the mapping side (BM_Lift3d, BM_Classification, BM_MapUpdate,
@@ -23,75 +21,30 @@
 
 #include <algorithm>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
 #include <opencv2/core/utility.hpp>
 
+#include "bench/scene_frames.h"
 #include "bench/tuned_main.h"
-#include "core/fs.h"
 #include "core/host_probe.h"
 #include "core/strings.h"
 #include "core/timer.h"
 #include "frontend/depth_util.h"
 #include "frontend/frontend.h"
 #include "frontend/points.h"
-#include "io/hash.h"
-#include "io/json.h"
 #include "io/sequence.h"
 #include "pipeline/config.h"
 #include "pipeline/pipeline.h"
-#include "render/render_sequence.h"
-#include "scene/scene.h"
 #include "support/test_util.h"
 
 namespace {
 
-namespace fs = std::filesystem;
-
-const char* kScenes[] = {"static_only",
-                         "paper_scene1_desk_discrete",
-                         "paper_scene2_robot_toy",
-                         "paper_scene3_office_two_instances",
-                         "two_objects_simultaneous",
-                         "object_dominant_view"};
-
-int BenchFrames() {
-  const char* e = std::getenv("JR_BENCH_FRAMES");
-  return e ? std::max(2, std::atoi(e)) : 60;
-}
+using jr::bench::kScenes;
 
 const std::vector<jr::RgbdFrame>& Frames(const std::string& scene, jr::Intrinsics* intr) {
-  static std::map<std::string, std::pair<jr::Intrinsics, std::vector<jr::RgbdFrame>>> cache;
-  auto it = cache.find(scene);
-  if (it == cache.end()) {
-    const fs::path dir = fs::temp_directory_path() / "jr_bench_pipeline" / scene;
-    bool current = false;
-    if (fs::exists(dir / "sequence.json")) {
-      const jr::Json j = jr::LoadJsonFile(dir / "sequence.json");
-      const fs::path scene_file = jr::test::SourceDir() / "scenes" / (scene + ".json");
-      current =
-          j.contains("source") && j["source"].value("renderer", "") == jr::kRendererVersion &&
-          j["source"].value("scene_hash", "") == jr::HashHex(jr::ReadFileToString(scene_file)) &&
-          jr::Sequence::Open(dir).NumFrames() >= BenchFrames();
-    }
-    if (!current) {
-      jr::RenderOptions opt;
-      opt.frames = BenchFrames();
-      opt.overwrite = true;
-      opt.progress = false;
-      jr::RenderSequence(jr::LoadScene(jr::test::SourceDir() / "scenes" / (scene + ".json")), dir,
-                         opt);
-    }
-    const jr::Sequence seq = jr::Sequence::Open(dir);
-    std::vector<jr::RgbdFrame> frames;
-    for (int i = 0; i < std::min(seq.NumFrames(), BenchFrames()); ++i)
-      frames.push_back(seq.Load(i));
-    it = cache.emplace(scene, std::make_pair(seq.info().intrinsics, std::move(frames))).first;
-  }
-  *intr = it->second.first;
-  return it->second.second;
+  return jr::bench::SceneFrames(scene, intr);
 }
 
 double CpuSeconds() {
