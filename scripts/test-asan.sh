@@ -28,8 +28,8 @@ cd build-asan
 # EndToEndTwoObjects (a 66-frame render and two runs, about 5 min under ASan) covers the
 # mixed-segment rule, which Classification.Mixed* runs under ASan; four of the
 # EndToEndScene1Turns tests (a 50-frame render and two or three runs each) run the
-# plane-hypothesis and whole-segment code that EndToEndScene1Turns.PlaneHypothesesFind* runs
-# under ASan. JR_ASAN_ALL=1 runs everything.
+# plane-hypothesis and whole-segment code that EndToEndScene1Turns.PlaneHypothesesFind* and
+# .PlanePairs* (the plane pairs) run under ASan. JR_ASAN_ALL=1 runs everything.
 exclude="RenderedPairs|RenderedObject|MoverTexture|ShippedSceneGt|FrontendQuality.Shipped|RenderDeterminism|FuzzRegression|BatchFaults|Reliability\\.|EndToEndTwoObjects|EndToEndScene1Turns\\.(PlaneHypothesesAlso|EveryView|AFace|Descriptor)"
 if [[ "${JR_ASAN_ALL:-0}" == 1 ]]; then exclude="^$"; fi
 ctest --output-on-failure --timeout 1200 -j"${JR_TEST_JOBS:-2}" -E "$exclude" "$@"

@@ -237,6 +237,12 @@ void Describe(RegistrationConfig& o, V& v) {
   v("plane_hypothesis_min_lead", o.plane_hypothesis_min_lead);
   v("plane_hypotheses_on_recent_static", o.plane_hypotheses_on_recent_static);
   v("plane_verification_views", o.plane_verification_views);
+  v("plane_pair_hypotheses", o.plane_pair_hypotheses);
+  v("plane_pair_max", o.plane_pair_max);
+  v("plane_pair_min_support", o.plane_pair_min_support);
+  v("plane_pair_nearest", o.plane_pair_nearest);
+  v("plane_pair_poses", o.plane_pair_poses);
+  v("plane_pair_extra_inliers", o.plane_pair_extra_inliers);
   v("plane_hypotheses", o.plane_hypotheses);
   v("plane_verification", o.plane_verification);
 }

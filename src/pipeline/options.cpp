@@ -13,6 +13,12 @@ void RegistrationConfig::Check() const {
   JR_CHECK(fuse_max_translation_m > 0, "registration.fuse_max_translation_m must be > 0");
   JR_CHECK(fuse_max_rotation_deg > 0, "registration.fuse_max_rotation_deg must be > 0");
   JR_CHECK(plane_hypothesis_min_lead >= 0, "registration.plane_hypothesis_min_lead must be >= 0");
+  JR_CHECK(plane_pair_max >= 1, "registration.plane_pair_max must be >= 1");
+  JR_CHECK(plane_pair_min_support >= 2, "registration.plane_pair_min_support must be >= 2");
+  JR_CHECK(plane_pair_nearest >= 1, "registration.plane_pair_nearest must be >= 1");
+  JR_CHECK(plane_pair_poses >= 1 && plane_pair_poses <= 16,
+           "registration.plane_pair_poses must be in [1, 16]");
+  JR_CHECK(plane_pair_extra_inliers >= 0, "registration.plane_pair_extra_inliers must be >= 0");
 }
 
 void DetectionOptions::Check() const {

@@ -92,6 +92,26 @@ struct RegistrationConfig {
   // only the creating one's: after a turn the creating view may be the furthest. Scene 1, run
   // seed 0, frame 45: the right hypothesis verified with 9 inliers instead of 7 (8 needed).
   bool plane_verification_views = true;
+  // When no triplet hypothesis verifies with min_object_inliers: hypotheses from two frame
+  // planes matched to two plane landmarks (PlanePairCandidates, at most plane_pair_max, >= 1) and
+  // one point correspondence (Solve1Point2Planes), for a map that knows fewer than three of the
+  // faces in view (after a turn a box shows a face its map never saw and hides one it knows).
+  // Each 3D point of the two planes' segments is matched to its plane_pair_nearest nearest
+  // landmarks (every keyframe's descriptor with plane_verification_views); every such match
+  // gives a pose, supported by the points that agree with it by any of theirs (within the RANSAC
+  // point threshold of plane_verification; at least plane_pair_min_support, >= 2, usually itself
+  // included). The plane_pair_poses (1-16) best distinct ones whose map centroid lies behind and
+  // near both planes (as for triplets) are verified like a triplet's, and compete with the
+  // triplets that reached min_object_inliers. plane_pair_max caps the (frame pair, ordered
+  // landmark pair) associations tried, largest frame pairs first.
+  bool plane_pair_hypotheses = true;
+  int plane_pair_max = 24;
+  int plane_pair_min_support = 3;
+  int plane_pair_nearest = 5;  // landmarks per frame point in the pair's tentative matches, >= 1
+  int plane_pair_poses = 3;    // best distinct poses verified per pair, [1, 16]
+  // A pose from a pair counts only with this many inliers beyond min_object_inliers, >= 0: pairs
+  // give many more hypotheses than triplets, and each has a free slide only one point fixed.
+  int plane_pair_extra_inliers = 2;
   PlaneHypothesisOptions plane_hypotheses;
   FrameRegistrationOptions plane_verification = DefaultPlaneHypothesisVerification();
   void Check() const;

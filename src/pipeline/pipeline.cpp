@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <future>
+#include <numeric>
 #include <opencv2/core.hpp>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
 
+#include "core/distance.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "core/rng.h"
@@ -125,14 +127,20 @@ ViewDescriptors KeyframeViews(const Map& source, const LandmarkSet& map) {
 // inliers of the most, the one whose point inliers have the lowest median descriptor distance wins;
 // unsuccessful result when none verifies. With plane_verification_views the matching also
 // compares every keyframe's descriptor of a landmark (KeyframeViews of `source`, built only when
-// there are hypotheses).
+// there are hypotheses or plane pairs to match). With plane_pair_hypotheses, when no triplet
+// hypothesis verified with `min_inliers` inliers (the caller's bar), plane-pair hypotheses are
+// verified too and compete with the triplets that reached that bar.
 RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intrinsics& cam,
                                              const Map& source, const LandmarkSet& map,
                                              const std::unordered_set<int>& static_planes,
-                                             const RegistrationConfig& o, uint64_t seed) {
+                                             const RegistrationConfig& o, int min_inliers,
+                                             uint64_t seed) {
   RegistrationResult best;
   best.reason = "no plane hypothesis verified";
-  if (map.planes.size() < 3 || map.points.empty() || f.planes.size() < 3) return best;
+  const size_t min_planes = o.plane_pair_hypotheses ? 2 : 3;
+  if (map.planes.size() < min_planes || map.points.empty() || f.planes.size() < min_planes) {
+    return best;
+  }
   std::vector<int> candidates;
   for (int i = 0; i < static_cast<int>(f.planes.size()); ++i) {
     if (!static_planes.count(i)) candidates.push_back(i);
@@ -143,20 +151,31 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   const std::vector<PlaneHypothesis> hyps =
       PlaneTripletHypotheses(f.planes, candidates, map.planes, centroid, o.plane_hypotheses);
   const FrameRegistrationOptions& v = o.plane_verification;
+  // Built on first use: only frames with a hypothesis (or plane pairs to match) pay for them.
   ViewDescriptors views;
-  if (!hyps.empty() && o.plane_verification_views) views = KeyframeViews(source, map);
-  const ViewDescriptors* extra = views.owner.empty() ? nullptr : &views;
+  bool views_built = false;
+  auto keyframe_views = [&]() -> const ViewDescriptors* {
+    if (!o.plane_verification_views) return nullptr;
+    if (!views_built) {
+      views = KeyframeViews(source, map);
+      views_built = true;
+    }
+    return views.owner.empty() ? nullptr : &views;
+  };
   struct Verified {
     RegistrationResult reg;
     double median_distance;
   };
   std::vector<Verified> verified;
-  for (size_t h = 0; h < hyps.size(); ++h) {
-    const Rigid3& T = hyps[h].map_from_camera;
+  // A plane pair's pose counts only with min_inliers + plane_pair_extra_inliers inliers (weaker
+  // evidence than a triplet's).
+  const int extra = o.plane_pair_extra_inliers;
+  auto verify = [&](const Rigid3& T, uint64_t s, const std::string& what, double cost,
+                    bool is_pair) {
     const std::vector<DescriptorMatch> matches =
-        MatchByProjection(f, map, T, cam, v.projection, extra);
+        MatchByProjection(f, map, T, cam, v.projection, keyframe_views());
     const std::vector<IndexPair> planes = MatchPlanes(f.planes, map.planes, T, v.predicted_planes);
-    RegistrationResult r = RegisterMatches(f, cam, map, matches, planes, v.ransac, seed + h);
+    RegistrationResult r = RegisterMatches(f, cam, map, matches, planes, v.ransac, s);
     // Median descriptor distance of the point inliers: the texture decides what the planes'
     // symmetry cannot.
     std::unordered_map<int, float> by_query;
@@ -168,10 +187,148 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
       std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
       median = dist[dist.size() / 2];
     }
-    LogDebug("  plane hypothesis ", h, " (cost ", hyps[h].cost, "): ", r.success ? "ok" : r.reason,
-             " (", r.num_matched, " matched, ", r.num_inliers,
-             " inliers, median descriptor distance ", median, ")");
+    if (r.success && is_pair && r.num_inliers < min_inliers + extra) {
+      r.success = false;
+      r.reason = "fewer than " + std::to_string(min_inliers + extra) + " inliers for a plane pair";
+    }
+    LogDebug("  ", what, " (cost ", cost, "): ", r.success ? "ok" : r.reason, " (", r.num_matched,
+             " matched, ", r.num_inliers, " inliers, median descriptor distance ", median, ")");
     if (r.success) verified.push_back({std::move(r), median});
+  };
+  for (size_t h = 0; h < hyps.size(); ++h) {
+    verify(hyps[h].map_from_camera, seed + h, "plane hypothesis " + std::to_string(h), hyps[h].cost,
+           false);
+  }
+  // Pairs only when no triplet verified with the inliers the caller needs.
+  bool enough = false;
+  for (const Verified& x : verified) enough = enough || x.reg.num_inliers >= min_inliers;
+  if (!enough && o.plane_pair_hypotheses) {
+    // Triplets below the caller's bar would be rejected by it: they must not outrank a pair.
+    std::erase_if(verified, [&](const Verified& x) { return x.reg.num_inliers < min_inliers; });
+    const std::vector<PlanePair> pairs =
+        PlanePairCandidates(f.planes, candidates, map.planes, o.plane_hypotheses, o.plane_pair_max);
+    // The 3D points of each frame plane's segment.
+    std::unordered_map<int, const std::vector<int>*> plane_points;
+    for (const Segment& sg : f.segments) {
+      if (sg.kind == Segment::Kind::kPlane && sg.plane >= 0) plane_points[sg.plane] = &sg.points;
+    }
+    // Each frame point's plane_pair_nearest nearest landmarks, a landmark's distance being that
+    // of the nearest of its descriptors (computed once per point): after a turn the right
+    // landmark is often not the nearest.
+    std::unordered_map<int, std::vector<DescriptorMatch>> nearest;
+    const int dim = map.descriptors.cols;
+    const int num_nearest = o.plane_pair_nearest;
+    auto nearest_of = [&](int q) -> const std::vector<DescriptorMatch>& {
+      auto it = nearest.find(q);
+      if (it != nearest.end()) return it->second;
+      const float* d = f.descriptors.ptr<float>(q);
+      std::vector<float> dist(map.points.size());
+      for (int l = 0; l < static_cast<int>(map.points.size()); ++l) {
+        dist[static_cast<size_t>(l)] = SquaredL2(d, map.descriptors.ptr<float>(l), dim);
+      }
+      if (const ViewDescriptors* vw = keyframe_views()) {
+        for (int r = 0; r < vw->descriptors.rows; ++r) {
+          float& e = dist[static_cast<size_t>(vw->owner[static_cast<size_t>(r)])];
+          e = std::min(e, SquaredL2(d, vw->descriptors.ptr<float>(r), dim));
+        }
+      }
+      std::vector<int> order(map.points.size());
+      std::iota(order.begin(), order.end(), 0);
+      const size_t keep = std::min(order.size(), static_cast<size_t>(num_nearest));
+      std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(keep),
+                        order.end(), [&](int x, int y) {
+                          const float dx = dist[static_cast<size_t>(x)];
+                          const float dy = dist[static_cast<size_t>(y)];
+                          return dx != dy ? dx < dy : x < y;
+                        });
+      std::vector<DescriptorMatch> out;
+      for (size_t j = 0; j < keep; ++j) {
+        const int l = order[j];
+        out.push_back({q, l, std::sqrt(dist[static_cast<size_t>(l)])});
+      }
+      return nearest.emplace(q, std::move(out)).first->second;
+    };
+    const RansacOptions& ro = v.ransac;
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      const PlanePair& pp = pairs[k];
+      Plane3 pc[2], pm[2];
+      std::vector<int> queries;  // the two planes' 3D points
+      for (int q = 0; q < 2; ++q) {
+        const PlaneMeasurement& fp = f.planes[static_cast<size_t>(pp.frame_planes[q])];
+        const PlaneLandmark& lp = map.planes[static_cast<size_t>(pp.landmarks[q])];
+        pc[q] = {fp.normal, fp.d};
+        pm[q] = {lp.normal, lp.d};
+        const auto it = plane_points.find(pp.frame_planes[q]);
+        if (it == plane_points.end()) continue;
+        for (int i : *it->second) {
+          if (f.points[static_cast<size_t>(i)].has_depth) queries.push_back(i);
+        }
+      }
+      if (static_cast<int>(queries.size()) < o.plane_pair_min_support) continue;
+      // Every tentative match fixes a pose (the rotation is the pair's; the translation moves
+      // along the planes' intersection). A pose's support: the frame points that agree with it by
+      // any of their nearest landmarks (the nearest agreeing one counting). The
+      // plane_pair_poses best distinct poses are verified: most support first, then the smaller
+      // summed descriptor distance of the agreeing matches, then the first.
+      struct Candidate {
+        Rigid3 pose;
+        int support;
+        double distance;
+      };
+      std::vector<Candidate> poses;
+      for (int qi : queries) {
+        for (const DescriptorMatch& m : nearest_of(qi)) {
+          const std::optional<Rigid3> T = Solve1Point2Planes(
+              f.points[static_cast<size_t>(m.query)].p_in_camera,
+              map.points[static_cast<size_t>(m.train)].p_in_map, pc, pm, ro.degeneracy);
+          if (!T) continue;
+          int support = 0;
+          double distance = 0.0;
+          for (int qj : queries) {
+            const PointMeasurement& pt = f.points[static_cast<size_t>(qj)];
+            const double sigma = std::max(ro.min_sigma_m, ro.sigma_z_multiplier * pt.sigma_z);
+            const Eigen::Vector3d x = (*T) * pt.p_in_camera;
+            for (const DescriptorMatch& n : nearest_of(qj)) {  // nearest first
+              if ((x - map.points[static_cast<size_t>(n.train)].p_in_map).norm() < sigma) {
+                ++support;
+                distance += n.distance;
+                break;
+              }
+            }
+          }
+          if (support >= o.plane_pair_min_support) poses.push_back({*T, support, distance});
+        }
+      }
+      std::stable_sort(poses.begin(), poses.end(), [](const Candidate& x, const Candidate& y) {
+        return x.support != y.support ? x.support > y.support : x.distance < y.distance;
+      });
+      std::vector<const Candidate*> chosen;
+      for (const Candidate& c : poses) {
+        if (static_cast<int>(chosen.size()) >= o.plane_pair_poses) break;
+        // As for the triplets: the map's centroid behind both planes and near their centroids.
+        const Eigen::Vector3d centre = c.pose.Inverse() * centroid;
+        bool near = true;
+        for (int q = 0; q < 2 && near; ++q) {
+          const PlaneMeasurement& fp = f.planes[static_cast<size_t>(pp.frame_planes[q])];
+          near = fp.normal.dot(centre) + fp.d <= o.plane_hypotheses.max_behind_tolerance_m &&
+                 (centre - fp.centroid).norm() <= o.plane_hypotheses.max_centroid_distance_m;
+        }
+        if (!near) continue;
+        bool distinct = true;
+        for (const Candidate* g : chosen) {
+          distinct = distinct && (g->pose.translation - c.pose.translation).norm() >=
+                                     o.plane_hypotheses.distinct_translation_m;
+        }
+        if (distinct) chosen.push_back(&c);
+      }
+      for (size_t j = 0; j < chosen.size(); ++j) {
+        verify(chosen[j]->pose, seed + 1000 + 16 * k + j,
+               "plane pair " + std::to_string(k) + " pose " + std::to_string(j) + " (support " +
+                   std::to_string(chosen[j]->support) + " of " + std::to_string(queries.size()) +
+                   ")",
+               pp.angle_mismatch_deg, true);
+      }
+    }
   }
   // Of the hypotheses within plane_hypothesis_min_lead inliers of the most, the first (cheapest)
   // one whose point inliers match best (lowest median descriptor distance) wins; with a lead of
@@ -983,8 +1140,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
           if (!recent) static_planes.insert(m.measurement);
         }
       }
-      const RegistrationResult pl =
-          RegisterByPlaneHypotheses(f, I.cam, maps_[k], all, static_planes, o.registration, s + 11);
+      const RegistrationResult pl = RegisterByPlaneHypotheses(
+          f, I.cam, maps_[k], all, static_planes, o.registration, o.min_object_inliers, s + 11);
       if (pl.success) {
         oregs[k] = FuseObjectRegistrations(pl, SegmentRegistrationResult{}, o.registration,
                                            o.min_object_inliers);

@@ -13,6 +13,26 @@ double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
 }
 
+// The largest `max_frame_planes` of `candidates` (distinct, by pixel count, ties by index).
+std::vector<int> LargestCandidates(const std::vector<PlaneMeasurement>& planes,
+                                   const std::vector<int>& candidates, int max_frame_planes) {
+  std::vector<int> fp;
+  for (int c : candidates) {
+    JR_CHECK(c >= 0 && c < static_cast<int>(planes.size()), "plane hypotheses: candidate ", c,
+             " out of range");
+    fp.push_back(c);
+  }
+  // Largest first (ties by index): deterministic, and the small planes are the noisy ones.
+  std::sort(fp.begin(), fp.end(), [&](int a, int b) {
+    const int pa = planes[static_cast<size_t>(a)].pixel_count;
+    const int pb = planes[static_cast<size_t>(b)].pixel_count;
+    return pa != pb ? pa > pb : a < b;
+  });
+  fp.erase(std::unique(fp.begin(), fp.end()), fp.end());
+  if (static_cast<int>(fp.size()) > max_frame_planes) fp.resize(max_frame_planes);
+  return fp;
+}
+
 }  // namespace
 
 void PlaneHypothesisOptions::Check() const {
@@ -32,20 +52,7 @@ std::vector<PlaneHypothesis> PlaneTripletHypotheses(const std::vector<PlaneMeasu
                                                     const Eigen::Vector3d& map_centroid,
                                                     const PlaneHypothesisOptions& o) {
   o.Check();
-  std::vector<int> fp;
-  for (int c : candidates) {
-    JR_CHECK(c >= 0 && c < static_cast<int>(planes.size()), "plane hypotheses: candidate ", c,
-             " out of range");
-    fp.push_back(c);
-  }
-  // Largest first (ties by index): deterministic, and the small planes are the noisy ones.
-  std::sort(fp.begin(), fp.end(), [&](int a, int b) {
-    const int pa = planes[static_cast<size_t>(a)].pixel_count;
-    const int pb = planes[static_cast<size_t>(b)].pixel_count;
-    return pa != pb ? pa > pb : a < b;
-  });
-  fp.erase(std::unique(fp.begin(), fp.end()), fp.end());
-  if (static_cast<int>(fp.size()) > o.max_frame_planes) fp.resize(o.max_frame_planes);
+  const std::vector<int> fp = LargestCandidates(planes, candidates, o.max_frame_planes);
   const int nf = static_cast<int>(fp.size());
   const int nl = static_cast<int>(landmarks.size());
   std::vector<PlaneHypothesis> all;
@@ -124,6 +131,63 @@ std::vector<PlaneHypothesis> PlaneTripletHypotheses(const std::vector<PlaneMeasu
     }
     if (!dup) out.push_back(h);
     if (static_cast<int>(out.size()) >= o.max_hypotheses) break;
+  }
+  return out;
+}
+
+std::vector<PlanePair> PlanePairCandidates(const std::vector<PlaneMeasurement>& planes,
+                                           const std::vector<int>& candidates,
+                                           const std::vector<PlaneLandmark>& landmarks,
+                                           const PlaneHypothesisOptions& o, int max_pairs) {
+  o.Check();
+  JR_CHECK(max_pairs >= 1, "plane pairs: max_pairs must be >= 1");
+  const std::vector<int> fp = LargestCandidates(planes, candidates, o.max_frame_planes);
+  const int nf = static_cast<int>(fp.size());
+  const int nl = static_cast<int>(landmarks.size());
+  struct Scored {
+    PlanePair pair;
+    int smaller_pixels;
+  };
+  std::vector<Scored> all;
+  // Near-parallel normals leave the rotation about them free: the degeneracy bound of the
+  // solvers (DegeneracyOptions), as an angle.
+  const double min_angle = o.degeneracy.min_plane_angle_deg;
+  auto not_parallel = [&](double angle) {
+    return angle >= min_angle && angle <= 180.0 - min_angle;
+  };
+  for (int a = 0; a < nf; ++a) {
+    for (int b = a + 1; b < nf; ++b) {
+      const PlaneMeasurement& pa = planes[static_cast<size_t>(fp[a])];
+      const PlaneMeasurement& pb = planes[static_cast<size_t>(fp[b])];
+      const double fangle = AngleDeg(pa.normal, pb.normal);
+      if (!not_parallel(fangle)) continue;
+      // Both faces of one object: each centroid within max_centroid_distance_m of its centre.
+      if ((pa.centroid - pb.centroid).norm() > 2.0 * o.max_centroid_distance_m) continue;
+      for (int i = 0; i < nl; ++i) {
+        for (int j = 0; j < nl; ++j) {
+          if (j == i) continue;
+          const double langle = AngleDeg(landmarks[static_cast<size_t>(i)].normal,
+                                         landmarks[static_cast<size_t>(j)].normal);
+          const double mismatch = std::abs(fangle - langle);
+          if (!not_parallel(langle) || mismatch > o.max_angle_mismatch_deg) continue;
+          Scored s;
+          s.pair.frame_planes = {fp[a], fp[b]};
+          s.pair.landmarks = {i, j};
+          s.pair.angle_mismatch_deg = mismatch;
+          s.smaller_pixels = std::min(pa.pixel_count, pb.pixel_count);
+          all.push_back(s);
+        }
+      }
+    }
+  }
+  std::stable_sort(all.begin(), all.end(), [](const Scored& x, const Scored& y) {
+    if (x.smaller_pixels != y.smaller_pixels) return x.smaller_pixels > y.smaller_pixels;
+    return x.pair.angle_mismatch_deg < y.pair.angle_mismatch_deg;
+  });
+  std::vector<PlanePair> out;
+  for (const Scored& s : all) {
+    if (static_cast<int>(out.size()) >= max_pairs) break;
+    out.push_back(s.pair);
   }
   return out;
 }

@@ -59,4 +59,28 @@ std::vector<PlaneHypothesis> PlaneTripletHypotheses(const std::vector<PlaneMeasu
                                                     const Eigen::Vector3d& map_centroid,
                                                     const PlaneHypothesisOptions& options);
 
+// A frame plane pair associated with a pair of plane landmarks (PlanePairCandidates).
+struct PlanePair {
+  std::array<int, 2> frame_planes{};  // indices into the frame's planes
+  std::array<int, 2> landmarks{};     // indices into LandmarkSet::planes
+  double angle_mismatch_deg = 0.0;    // |angle between the frame normals - between the landmarks'|
+};
+
+// Pairs for a map of which fewer than three planes are in view (a box turned so that one of the
+// faces its map knows is hidden and one it never saw shows): two planes with non-parallel normals
+// fix the rotation and the translation up to a line along their intersection, so a hypothesis
+// also needs one point correspondence (Solve1Point2Planes; the caller finds it). Every unordered
+// pair of the `max_frame_planes` largest candidates whose centroids are within twice
+// max_centroid_distance_m of each other (faces of one object), against every ordered landmark
+// pair whose normals' angle agrees within max_angle_mismatch_deg and which is not near-parallel
+// (the degeneracy bound). The caller checks the map centroid against both planes once it has a
+// pose, as PlaneTripletHypotheses does. Order: larger frame pairs (pixels of the smaller plane)
+// first, then the smaller mismatch, then enumeration order (frame planes by size, landmarks by
+// index); at most max_pairs (>= 1) associations, so a map with many mutually perpendicular planes
+// spends them on the largest frame pairs. Deterministic.
+std::vector<PlanePair> PlanePairCandidates(const std::vector<PlaneMeasurement>& planes,
+                                           const std::vector<int>& candidates,
+                                           const std::vector<PlaneLandmark>& landmarks,
+                                           const PlaneHypothesisOptions& options, int max_pairs);
+
 }  // namespace jr

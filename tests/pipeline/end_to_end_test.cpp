@@ -272,10 +272,11 @@ TEST(EndToEndScene1, ARelocalisedObjectTakesBackWhatTheStaticMapTookWhileItWasLo
   test::TempDir tmp;
   Render("paper_scene1_desk_discrete", 40, tmp / "seq");
   // Verifying plane hypotheses against every view's descriptors finds the box at frame 36 in
-  // this run (plane hypotheses), so the loss the test needs comes from the creating descriptors
-  // only.
+  // this run (plane hypotheses), and with plane pairs it is not relocalised at 38 either, so the
+  // loss the test needs comes from triplets alone, verified by the creating descriptors only.
   std::vector<std::string> fast = FastPresetSets();
   fast.push_back("registration.plane_verification_views=false");
+  fast.push_back("registration.plane_pair_hypotheses=false");
   std::vector<std::string> keep = fast;
   keep.push_back("detection.reclaim_on_relocalisation=false");
   const RunSummary with = RunOn(tmp / "seq", tmp / "reclaim", fast);
@@ -429,6 +430,29 @@ TEST_F(EndToEndScene1Turns, EveryViewOfALandmarkVerifiesTheBoxInTheTurnsOwnFrame
   EXPECT_EQ(FirstFoundAfterTheTurn(a), 45);
   ExpectBoxRightFrom(a, 45);
   EXPECT_GT(FirstFoundAfterTheTurn(b), 45);
+}
+
+// With the fast preset (SIFT without its upsampled octave) the box's map holds three plane
+// landmarks at the 50 deg turn, and the turn hides one of those faces and shows one the map never
+// saw: no frame triple matches three of its planes. A pair of faces it knows fixes the rotation and
+// the pose up to a slide along their edge, and one point match fixes that
+// (registration.plane_pair_hypotheses). With them the box is found after the turn and right from
+// then on; without them it stays lost in frames 45-49.
+TEST_F(EndToEndScene1Turns, PlanePairsFindTheBoxAfterTheTurnWithTheFastPreset) {
+  const std::vector<std::string> fast = FastPresetSets();
+  std::vector<std::string> pairs = fast, triplets = fast;
+  pairs.push_back("registration.plane_pair_hypotheses=true");
+  triplets.push_back("registration.plane_pair_hypotheses=false");
+  RunOn(Dir() / "seq", Dir() / "fast_pairs", pairs);
+  RunOn(Dir() / "seq", Dir() / "fast_triplets", triplets);
+  Eval(Dir() / "fast_pairs", Dir() / "seq");
+  Eval(Dir() / "fast_triplets", Dir() / "seq");
+  const auto a = ObjectErrors(Dir() / "fast_pairs", 1),
+             b = ObjectErrors(Dir() / "fast_triplets", 1);
+  const int found = FirstFoundAfterTheTurn(a);
+  ASSERT_GE(found, 45) << "the box was not found in frames 45-49 with plane pairs";
+  ExpectBoxRightFrom(a, found);
+  EXPECT_EQ(FirstFoundAfterTheTurn(b), -1) << "the box was found without plane pairs";
 }
 
 // At frame 25 the box turns a face into view that its map has no landmark of: 6 of that plane

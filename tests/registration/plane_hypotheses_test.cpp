@@ -145,5 +145,65 @@ TEST_F(PlaneHypothesesTest, TooFewPlanesGiveNothingAndBadIndicesAreErrors) {
   EXPECT_THROW(PlaneTripletHypotheses(frame, all, landmarks, Eigen::Vector3d::Zero(), bad), Error);
 }
 
+TEST_F(PlaneHypothesesTest, APlanePairAndOnePointGiveTheTruePose) {
+  // Only the top and the +x side in view: no triplet, but the pair (top, +x) with the landmarks
+  // (0, 1) is a candidate, and with one point of the box it fixes the pose.
+  const std::vector<int> two_faces = {0, 1, 2, 4};  // table, top, +x side, far wall
+  EXPECT_TRUE(
+      PlaneTripletHypotheses(frame, two_faces, landmarks, Eigen::Vector3d::Zero(), {}).empty());
+  const std::vector<PlanePair> pairs = PlanePairCandidates(frame, two_faces, landmarks, {}, 1000);
+  const PlanePair* right = nullptr;
+  for (const PlanePair& p : pairs) {
+    if (p.frame_planes == std::array<int, 2>{1, 2} && p.landmarks == std::array<int, 2>{0, 1}) {
+      right = &p;
+    }
+    // The table and the top are parallel: their rotation about the normal is free, never a pair.
+    EXPECT_FALSE((p.frame_planes[0] == 0 && p.frame_planes[1] == 1) ||
+                 (p.frame_planes[0] == 1 && p.frame_planes[1] == 0));
+    EXPECT_LE(p.angle_mismatch_deg, PlaneHypothesisOptions{}.max_angle_mismatch_deg);
+  }
+  ASSERT_NE(right, nullptr);
+  EXPECT_NEAR(right->angle_mismatch_deg, 0.0, 1e-9);
+  Plane3 pc[2], pm[2];
+  for (int q = 0; q < 2; ++q) {
+    const PlaneMeasurement& m = frame[static_cast<size_t>(right->frame_planes[q])];
+    pc[q] = {m.normal, m.d};
+    pm[q] = {landmarks[static_cast<size_t>(right->landmarks[q])].normal,
+             landmarks[static_cast<size_t>(right->landmarks[q])].d};
+  }
+  const Eigen::Vector3d corner_in_map(0.10, -0.075, 0.05);  // on both faces' edge
+  const std::optional<Rigid3> T =
+      Solve1Point2Planes(truth.Inverse() * corner_in_map, corner_in_map, pc, pm, {});
+  ASSERT_TRUE(T.has_value());
+  EXPECT_LT(TranslationError(*T, truth), 1e-9);
+  EXPECT_LT(RotationErrorDeg(*T, truth), 1e-6);
+}
+
+TEST_F(PlaneHypothesesTest, PlanePairsAreOrderedByTheirSmallerPlaneAndCapped) {
+  const std::vector<PlanePair> pairs = PlanePairCandidates(frame, all, landmarks, {}, 1000);
+  ASSERT_GT(pairs.size(), 4u);
+  auto smaller = [&](const PlanePair& p) {
+    return std::min(frame[static_cast<size_t>(p.frame_planes[0])].pixel_count,
+                    frame[static_cast<size_t>(p.frame_planes[1])].pixel_count);
+  };
+  for (size_t i = 1; i < pairs.size(); ++i) {
+    EXPECT_GE(smaller(pairs[i - 1]), smaller(pairs[i]));
+    if (smaller(pairs[i - 1]) == smaller(pairs[i])) {
+      EXPECT_LE(pairs[i - 1].angle_mismatch_deg, pairs[i].angle_mismatch_deg);
+    }
+  }
+  const std::vector<PlanePair> capped = PlanePairCandidates(frame, all, landmarks, {}, 3);
+  ASSERT_EQ(capped.size(), 3u);
+  for (size_t i = 0; i < capped.size(); ++i) {  // the first of the full list, deterministic
+    EXPECT_EQ(capped[i].frame_planes, pairs[i].frame_planes);
+    EXPECT_EQ(capped[i].landmarks, pairs[i].landmarks);
+  }
+  EXPECT_TRUE(PlanePairCandidates(frame, {1}, landmarks, {}, 10).empty());
+  const std::vector<PlaneLandmark> one(landmarks.begin(), landmarks.begin() + 1);
+  EXPECT_TRUE(PlanePairCandidates(frame, all, one, {}, 10).empty());
+  EXPECT_THROW(PlanePairCandidates(frame, all, landmarks, {}, 0), Error);
+  EXPECT_THROW(PlanePairCandidates(frame, {0, 9}, landmarks, {}, 10), Error);
+}
+
 }  // namespace
 }  // namespace jr
