@@ -14,6 +14,7 @@
 #include "bench/tuned_main.h"
 #include "core/host_probe.h"
 #include "core/timer.h"
+#include "eval/stats.h"
 #include "frontend/depth_util.h"
 #include "frontend/frontend.h"
 #include "frontend/procedural.h"
@@ -154,20 +155,15 @@ void BM_PlanesScenes(benchmark::State& state) {
       planes += static_cast<double>(r.planes.size());
     }
   }
-  const auto quantile = [](std::vector<double> v, double q) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
-  };
   state.counters["host_probe_ms"] = 0.5 * (probe_before_ms + HostProbeDefaultMs());
   state.SetItemsProcessed(static_cast<int64_t>(total.size()));
   state.counters["frames"] = static_cast<double>(frames.size());
-  state.counters["frame_median_ms"] = quantile(total, 0.5);
-  state.counters["frame_p95_ms"] = quantile(total, 0.95);
-  state.counters["frame_max_ms"] = quantile(total, 1.0);
-  state.counters["init_median_ms"] = quantile(init, 0.5);
-  state.counters["merge_median_ms"] = quantile(merge, 0.5);
-  state.counters["refine_median_ms"] = quantile(refine, 0.5);
+  state.counters["frame_median_ms"] = jr::eval::Percentile(total, 50);
+  state.counters["frame_p95_ms"] = jr::eval::Percentile(total, 95);
+  state.counters["frame_max_ms"] = jr::eval::Percentile(total, 100);
+  state.counters["init_median_ms"] = jr::eval::Percentile(init, 50);
+  state.counters["merge_median_ms"] = jr::eval::Percentile(merge, 50);
+  state.counters["refine_median_ms"] = jr::eval::Percentile(refine, 50);
   state.counters["planes_mean"] = total.empty() ? 0.0 : planes / static_cast<double>(total.size());
 }
 BENCHMARK(BM_PlanesScenes)

@@ -31,6 +31,7 @@
 #include "core/host_probe.h"
 #include "core/strings.h"
 #include "core/timer.h"
+#include "eval/stats.h"
 #include "frontend/depth_util.h"
 #include "frontend/frontend.h"
 #include "frontend/points.h"
@@ -60,15 +61,6 @@ double RssMb() {
   in >> pages_total >> pages_resident;
   return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) /
          (1024.0 * 1024.0);
-}
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(pos);
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
 void BM_Pipeline(benchmark::State& state) {
@@ -137,18 +129,18 @@ void BM_Pipeline(benchmark::State& state) {
   const double n = static_cast<double>(std::max<int64_t>(1, processed));
   state.counters["fps"] =
       benchmark::Counter(static_cast<double>(processed), benchmark::Counter::kIsRate);
-  state.counters["frame_median_ms"] = Percentile(frame_ms, 0.5);
-  state.counters["frame_p95_ms"] = Percentile(frame_ms, 0.95);
+  state.counters["frame_median_ms"] = jr::eval::Percentile(frame_ms, 50);
+  state.counters["frame_p95_ms"] = jr::eval::Percentile(frame_ms, 95);
   state.counters["cpu_ms_per_frame"] = 1000.0 * cpu_s / n;
   state.counters["rss_growth_mb"] = rss_growth;
   state.counters["host_probe_ms"] = 0.5 * (probe_before_ms + probe_after_ms);
   state.counters["host_probe_version"] = jr::kHostProbeVersion;
   state.counters["cpu_steal_pct"] = steal_pct;  // -1: unknown
   // Pipeline::Finish(): waiting for a running async BA, then the final BA of every map.
-  state.counters["finish_ms"] = Percentile(finish_ms, 0.5);
+  state.counters["finish_ms"] = jr::eval::Percentile(finish_ms, 50);
   for (const auto& [name, v] : stage_ms) {
-    state.counters[name + "_median_ms"] = Percentile(v, 0.5);
-    state.counters[name + "_p95_ms"] = Percentile(v, 0.95);
+    state.counters[name + "_median_ms"] = jr::eval::Percentile(v, 50);
+    state.counters[name + "_p95_ms"] = jr::eval::Percentile(v, 95);
   }
 }
 

@@ -310,8 +310,7 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
         bool near = true;
         for (int q = 0; q < 2 && near; ++q) {
           const PlaneMeasurement& fp = f.planes[static_cast<size_t>(pp.frame_planes[q])];
-          near = fp.normal.dot(centre) + fp.d <= o.plane_hypotheses.max_behind_tolerance_m &&
-                 (centre - fp.centroid).norm() <= o.plane_hypotheses.max_centroid_distance_m;
+          near = CentroidFitsFace(fp, centre, o.plane_hypotheses);
         }
         if (!near) continue;
         bool distinct = true;

@@ -46,6 +46,12 @@ void PlaneHypothesisOptions::Check() const {
   degeneracy.Check();
 }
 
+bool CentroidFitsFace(const PlaneMeasurement& plane, const Eigen::Vector3d& centre_in_camera,
+                      const PlaneHypothesisOptions& options) {
+  return plane.normal.dot(centre_in_camera) + plane.d <= options.max_behind_tolerance_m &&
+         (centre_in_camera - plane.centroid).norm() <= options.max_centroid_distance_m;
+}
+
 std::vector<PlaneHypothesis> PlaneTripletHypotheses(const std::vector<PlaneMeasurement>& planes,
                                                     const std::vector<int>& candidates,
                                                     const std::vector<PlaneLandmark>& landmarks,
@@ -98,10 +104,10 @@ std::vector<PlaneHypothesis> PlaneTripletHypotheses(const std::vector<PlaneMeasu
               bool ok = true;
               for (int q = 0; q < 3 && ok; ++q) {
                 const PlaneMeasurement& m = fn(f[q]);
-                ok = m.normal.dot(centre) + m.d <= o.max_behind_tolerance_m;
+                ok = CentroidFitsFace(m, centre, o);
                 worst_distance = std::max(worst_distance, (centre - m.centroid).norm());
               }
-              if (!ok || worst_distance > o.max_centroid_distance_m) continue;
+              if (!ok) continue;
               PlaneHypothesis h;
               h.map_from_camera = *T;
               h.cost = worst_angle / o.max_angle_mismatch_deg +

@@ -50,6 +50,13 @@ struct PlaneHypothesis {
   std::array<int, 3> landmarks{};     // indices into LandmarkSet::planes
 };
 
+// The centroid test of a pose hypothesis, for one frame plane: the map's centroid, carried into
+// the camera frame (`centre_in_camera`), lies behind the plane (the object's inside is on its far
+// side; up to max_behind_tolerance_m in front) and within max_centroid_distance_m of the plane's
+// centroid. Used for triplets (PlaneTripletHypotheses) and for pair + point poses alike.
+bool CentroidFitsFace(const PlaneMeasurement& plane, const Eigen::Vector3d& centre_in_camera,
+                      const PlaneHypothesisOptions& options);
+
 // candidates: indices into `planes` that may belong to the map (e.g. not inliers of another
 // map); the largest `max_frame_planes` of them by pixel count are used. map_centroid: the mean
 // (or median) of the map's point landmarks, in the map frame. Best first; deterministic.
