@@ -799,6 +799,9 @@ struct Pipeline::Impl {
   cv::Mat init_mask;
   std::vector<MapTrack> tracks;
   int evidence = 0;  // consecutive frames with a detection
+  // The static landmarks behind the moving outliers of the previous frame's detection candidates
+  // (detection.weak_candidate_outliers); empty when detection did not run there.
+  std::unordered_set<LandmarkId> last_candidate_landmarks;
   bool initialised = false;
   // Frame-based registration's descriptor indices, reused while a map's local landmark set is
   // unchanged (most frames: keyframes are added only after enough motion). 4 entries: the static
@@ -1285,7 +1288,10 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   Timer t_det;
   const DetectionOptions& d = o.detection;
   bool detected = false;
-  if (static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps) {
+  const bool run_detection =
+      static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps;
+  if (!run_detection) I.last_candidate_landmarks.clear();
+  if (run_detection) {
     std::unordered_map<int, LandmarkId> static_match;  // frame point -> static landmark
     for (const DescriptorMatch& m : sreg.matches) {
       static_match[m.query] = sreg.set.points[static_cast<size_t>(m.train)].id;
@@ -1296,10 +1302,12 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     struct Candidate {
       int segment;
       std::vector<Eigen::Vector3d> p_cam, p_map;  // outlier matches
+      std::vector<LandmarkId> outlier_landmarks;  // their static landmarks
       std::vector<LandmarkId> matched_landmarks;
       Alignment motion;  // map_from_camera of the segment's own motion
     };
     std::vector<Candidate> cands;
+    std::unordered_set<LandmarkId> candidate_landmarks;  // this frame's, for the next frame
     for (size_t s = 0; s < f.segments.size(); ++s) {
       const Segment& seg = f.segments[s];
       bool claimed = false;
@@ -1319,6 +1327,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         ++outliers;
         c.p_cam.push_back(pm.p_in_camera);
         c.p_map.push_back(lm_pos[it->second]);
+        c.outlier_landmarks.push_back(it->second);
       }
       if (matched >= 3) {
         LogDebug("frame ", frame, " segment ", s, ": ", seg.points.size(), " points, ", matched,
@@ -1333,9 +1342,13 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       // matches (repeated texture) do not. Fit, drop far pairs, refit, count agreeing pairs.
       c.motion = RobustMotion(c.p_cam, c.p_map, d.motion_consistency_m);
       int agree = 0;
+      std::vector<LandmarkId> agreeing;
       if (c.motion.success) {
         for (size_t i = 0; i < c.p_cam.size(); ++i) {
-          agree += (c.motion.b_from_a * c.p_cam[i] - c.p_map[i]).norm() < d.motion_consistency_m;
+          if ((c.motion.b_from_a * c.p_cam[i] - c.p_map[i]).norm() < d.motion_consistency_m) {
+            ++agree;
+            agreeing.push_back(c.outlier_landmarks[i]);
+          }
         }
       }
       LogDebug("frame ", frame, " segment ", s, ": candidate, ", agree, " of ", c.p_cam.size(),
@@ -1368,9 +1381,22 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
             still_there > d.max_still_occupied * checked) {
           continue;
         }
+        // A weak candidate (few moving outliers) whose old places show no vacancy has nothing
+        // but those few matches for it, and noise can give that in one frame (static_only). It
+        // needs the same landmarks to have moved in the previous frame's candidates too.
+        const bool vacated = checked >= 3 && still_there <= d.max_still_occupied * checked;
+        bool seen_before = false;
+        for (LandmarkId id : agreeing) seen_before |= I.last_candidate_landmarks.count(id) > 0;
+        candidate_landmarks.insert(agreeing.begin(), agreeing.end());
+        if (agree < d.weak_candidate_outliers && !vacated && !seen_before) {
+          LogDebug("frame ", frame, " segment ", s,
+                   ": weak candidate without vacated places, waits for a second frame");
+          continue;
+        }
       }
       cands.push_back(std::move(c));
     }
+    I.last_candidate_landmarks = std::move(candidate_landmarks);
     I.evidence = cands.empty() ? 0 : I.evidence + 1;
     if (!cands.empty() && I.evidence >= d.evidence_frames) {
       // Groups of consistent motion (beyond the paper (b)); without splitting one group.

@@ -31,11 +31,13 @@ using test::CsvRows;
 using test::Eval;
 using test::RunOn;
 
-void Render(const std::string& scene, int frames, const fs::path& out) {
+// seed < 0: the scene's own noise and texture seed.
+void Render(const std::string& scene, int frames, const fs::path& out, int seed = -1) {
   std::string log;
   const std::string cmd = Bin() + " render " +
                           (test::SourceDir() / "scenes" / (scene + ".json")).string() + " --out " +
-                          out.string() + " --frames " + std::to_string(frames) + " --force 2>&1";
+                          out.string() + " --frames " + std::to_string(frames) +
+                          (seed >= 0 ? " --seed " + std::to_string(seed) : "") + " --force 2>&1";
   ASSERT_EQ(test::RunCommand(cmd, &log), 0) << log;
 }
 
@@ -598,6 +600,24 @@ TEST(EndToEndObjectDominant, PartsMovingLikeATrackedObjectJoinItsMap) {
   ASSERT_EQ(a["objects"].size(), 1u);
   ASSERT_FALSE(a["objects"][0]["map_id"].is_null());
   EXPECT_GT(a["objects"][0]["f1"].get<double>(), b["objects"][0]["f1"].get<double>());
+}
+
+// static_only rendered with noise and texture seed 7, fast preset, run seed 0: at frame 35 a
+// 9-point segment near the image's left edge has 3 matched static landmarks, all 3 outliers
+// sharing a 2 cm "motion", and all 3 old places still show their surface: one frame of
+// noise, not a mover. Without detection.weak_candidate_outliers it starts an object map that
+// never registers again; with it, such a weak candidate waits for the same landmarks to move in
+// the next frame, which they do not.
+TEST(EndToEndStaticOnly, AWeakCandidateWithoutVacatedPlacesWaitsForASecondFrame) {
+  test::TempDir tmp;
+  Render("static_only", 40, tmp / "seq", 7);
+  std::vector<std::string> with = FastPresetSets(), without = with;
+  without.push_back("detection.weak_candidate_outliers=0");
+  const RunSummary a = RunOn(tmp / "seq", tmp / "with", with, 0);
+  const RunSummary b = RunOn(tmp / "seq", tmp / "without", without, 0);
+  EXPECT_EQ(a.ok, 40);
+  EXPECT_EQ(a.maps, 1) << "no object map on a static scene";
+  EXPECT_EQ(b.maps, 2) << "the case this guards against no longer arises on this render";
 }
 
 }  // namespace
