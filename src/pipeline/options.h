@@ -176,13 +176,15 @@ struct DetectionOptions {
   // rejected (consistent wrong matches, not motion).
   double vacated_check_min_shift_m = 0.05;  // m, > 0
   double max_still_occupied = 0.6;          // [0, 1]
-  // A candidate whose motion fewer than weak_candidate_outliers outliers share and whose old
-  // places do not show it left them (fewer than 3 checked, or more than max_still_occupied still
-  // occupied) starts a map only if one of those outliers' static landmarks was also a moving
-  // outlier of a candidate in the previous frame. One frame of noise gave such a
-  // candidate (static_only with the fast preset, render seed 7: 3 of 3 outliers, a 2 cm shift,
-  // all 3 old places still occupied); the weak candidates of real movers in the shipped scenes
-  // showed vacated places (scene 1's box: 3 outliers, 1 of 3 old places occupied). 0 turns it off.
+  // A group of moving candidates (one motion) that fewer than weak_candidate_outliers outliers
+  // support, none of whose old places show it left them (fewer than 3 checked, or more than
+  // max_still_occupied still occupied), starts a map only if one of those outliers' static
+  // landmarks was also a moving outlier of a candidate in the previous frame (a frame that did
+  // not reach detection breaks the chain); it may still join a tracked map by its motion. One
+  // frame of noise gave such a group (static_only with the fast preset, render seed 7: 3 of 3
+  // outliers, a 2 cm shift, all 3 old places still occupied); the weak candidates of real movers
+  // in the shipped scenes showed vacated places (scene 1's box at frame 15: 3-4 outliers, at most
+  // half of their old places occupied). 0 turns it off.
   int weak_candidate_outliers = 5;       // >= 0
   double max_adjacent_size_ratio = 1.0;  // neighbour pixels / object pixels so far, > 0
   // Beyond the paper (a): static landmarks the new object's measurements matched, and static

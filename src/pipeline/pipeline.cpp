@@ -7,6 +7,7 @@
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
+#include <utility>
 
 #include "core/distance.h"
 #include "core/error.h"
@@ -798,9 +799,10 @@ struct Pipeline::Impl {
   uint64_t seed = 0;
   cv::Mat init_mask;
   std::vector<MapTrack> tracks;
-  int evidence = 0;  // consecutive frames with a detection
-  // The static landmarks behind the moving outliers of the previous frame's detection candidates
-  // (detection.weak_candidate_outliers); empty when detection did not run there.
+  int evidence = 0;  // consecutive frames with a detection candidate, up to the last frame
+  // The static landmarks behind the moving outliers of the last frame's detection candidates
+  // (detection.weak_candidate_outliers); taken by the next frame, so empty unless detection
+  // ran in the frame just before.
   std::unordered_set<LandmarkId> last_candidate_landmarks;
   bool initialised = false;
   // Frame-based registration's descriptor indices, reused while a map's local landmark set is
@@ -884,6 +886,8 @@ FrameOutput Pipeline::SkipFrame(int frame, double timestamp, const std::string& 
   out.reason = reason;
   for (const Map& m : maps_) out.stats[m.id()] = Stats(m);
   for (MapTrack& t : impl_->tracks) t.Lost();
+  impl_->last_candidate_landmarks.clear();  // not the previous frame's any more
+  impl_->evidence = 0;                      // nor frames in a row
   for (const std::string& s : StageNames()) out.timings_ms.emplace_back(s, 0.0);
   return out;
 }
@@ -901,6 +905,11 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const cv::Mat& b
 FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoader& load,
                                    int next_frame, FrameLoader next) {
   Impl& I = *impl_;
+  // The previous frame's detection candidates; this frame's replace them only where detection
+  // runs, so any frame that does not reach it (no features, static map lost) breaks the chain.
+  const std::unordered_set<LandmarkId> last_candidates =
+      std::exchange(I.last_candidate_landmarks, {});
+  const int last_evidence = std::exchange(I.evidence, 0);  // detection.evidence_frames, likewise
   const PipelineOptions& o = I.o;
   FrameOutput out;
   out.frame = frame;
@@ -1288,10 +1297,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   Timer t_det;
   const DetectionOptions& d = o.detection;
   bool detected = false;
-  const bool run_detection =
-      static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps;
-  if (!run_detection) I.last_candidate_landmarks.clear();
-  if (run_detection) {
+  if (static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps) {
     std::unordered_map<int, LandmarkId> static_match;  // frame point -> static landmark
     for (const DescriptorMatch& m : sreg.matches) {
       static_match[m.query] = sreg.set.points[static_cast<size_t>(m.train)].id;
@@ -1305,6 +1311,10 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       std::vector<LandmarkId> outlier_landmarks;  // their static landmarks
       std::vector<LandmarkId> matched_landmarks;
       Alignment motion;  // map_from_camera of the segment's own motion
+      // detection.weak_candidate_outliers: outliers sharing the motion, whether the old places
+      // show they were left, whether one of those landmarks moved in the previous frame too.
+      int agree = 0;
+      bool vacated = false, seen_before = false;
     };
     std::vector<Candidate> cands;
     std::unordered_set<LandmarkId> candidate_landmarks;  // this frame's, for the next frame
@@ -1381,23 +1391,15 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
             still_there > d.max_still_occupied * checked) {
           continue;
         }
-        // A weak candidate (few moving outliers) whose old places show no vacancy has nothing
-        // but those few matches for it, and noise can give that in one frame (static_only). It
-        // needs the same landmarks to have moved in the previous frame's candidates too.
-        const bool vacated = checked >= 3 && still_there <= d.max_still_occupied * checked;
-        bool seen_before = false;
-        for (LandmarkId id : agreeing) seen_before |= I.last_candidate_landmarks.count(id) > 0;
+        c.agree = agree;
+        c.vacated = checked >= 3 && still_there <= d.max_still_occupied * checked;
+        for (LandmarkId id : agreeing) c.seen_before |= last_candidates.count(id) > 0;
         candidate_landmarks.insert(agreeing.begin(), agreeing.end());
-        if (agree < d.weak_candidate_outliers && !vacated && !seen_before) {
-          LogDebug("frame ", frame, " segment ", s,
-                   ": weak candidate without vacated places, waits for a second frame");
-          continue;
-        }
       }
       cands.push_back(std::move(c));
     }
     I.last_candidate_landmarks = std::move(candidate_landmarks);
-    I.evidence = cands.empty() ? 0 : I.evidence + 1;
+    I.evidence = cands.empty() ? 0 : last_evidence + 1;
     if (!cands.empty() && I.evidence >= d.evidence_frames) {
       // Groups of consistent motion (beyond the paper (b)); without splitting one group.
       std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
@@ -1559,6 +1561,23 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
             joined_any = true;
             continue;
           }
+        }
+        // A weak group (fewer than weak_candidate_outliers outliers share its motion, and no
+        // old place shows it was left) has nothing but those few matches for it, and noise can
+        // give that in one frame (static_only): it starts a map only when one of its landmarks
+        // moved in the previous frame too.
+        int agree = 0;
+        bool vacated = false, seen_before = false;
+        for (int m : g.members) {
+          const Candidate& c = cands[static_cast<size_t>(m)];
+          agree += c.agree;
+          vacated |= c.vacated;
+          seen_before |= c.seen_before;
+        }
+        if (agree < d.weak_candidate_outliers && !vacated && !seen_before) {
+          LogDebug("frame ", frame, ": a weak group (", agree, " moving outliers in ",
+                   g.members.size(), " segment(s), no old place vacated) waits for a second frame");
+          continue;
         }
         if (static_cast<int>(maps_.size()) - 1 >= d.max_object_maps) continue;
         const MapId id = static_cast<MapId>(maps_.size());

@@ -527,6 +527,34 @@ class EndToEndTwoObjects : public ::testing::Test {
 };
 test::TempDir* EndToEndTwoObjects::tmp_ = nullptr;
 
+// The frame each map first appears in RUN/map_stats.csv (frame,map,...).
+std::map<int, int> MapCreationFrames(const fs::path& run) {
+  std::map<int, int> first;
+  for (const auto& cells : CsvRows(run / "map_stats.csv")) {
+    if (cells.size() < 2) continue;
+    const int frame = std::stoi(cells[0]), map = std::stoi(cells[1]);
+    if (!first.count(map)) first[map] = frame;
+  }
+  return first;
+}
+
+// Both movers start with small shifts, and their old places still show surface, so with
+// detection.weak_candidate_outliers above any candidate's outlier count every group is weak: it
+// must wait for the same landmarks to move in the next frame, where they still do. Each map then
+// starts exactly one frame later (measured: frames 22 and 23 instead of 21 and 22, run seed 5),
+// which exercises the second-frame path that the default (5) leaves to small noisy candidates.
+TEST_F(EndToEndTwoObjects, AWeakGroupStartsItsMapWhenItMovesAgainInTheNextFrame) {
+  RunOn(Dir() / "seq", Dir() / "weak", {"detection.weak_candidate_outliers=1000"});
+  const std::map<int, int> by_default = MapCreationFrames(Dir() / "default");
+  const std::map<int, int> waited = MapCreationFrames(Dir() / "weak");
+  ASSERT_EQ(by_default.size(), 3u) << "the static map and two object maps";
+  ASSERT_EQ(waited.size(), 3u);
+  for (int k : {1, 2}) {
+    ASSERT_TRUE(by_default.count(k) && waited.count(k)) << "map " << k;
+    EXPECT_EQ(waited.at(k), by_default.at(k) + 1) << "map " << k;
+  }
+}
+
 // From frame 50 on the can passes 5-10 mm behind the static can (the scene is lint-clean: the
 // two never interpenetrate). Seen from the camera the depth step where the can's silhouette
 // meets the static can is within the discontinuity threshold, so one depth segment spans both
