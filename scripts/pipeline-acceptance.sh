@@ -11,9 +11,11 @@
 # holds beyond the renders it was measured on. The renders are kept in OUT_DIR/seq; a folder
 # rendered with another seed is rendered again.
 # Other arguments go to every `jointrecon run` (e.g. --fast, --seed S, --set k=v for an ablation).
+# JR_BIN=PATH runs another build's jointrecon (default build/bin/jointrecon), e.g. to compare two
+# builds side by side without relinking the one a test is using.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bin=build/bin/jointrecon
+bin=${JR_BIN:-build/bin/jointrecon}  # JR_BIN: another build's binary (as scripts/nightly.sh)
 [[ -x $bin ]] || { echo "pipeline-acceptance: $bin missing: run scripts/build.sh first" >&2; exit 1; }
 out=${1:-out/acceptance}
 shift || true
