@@ -233,6 +233,13 @@ int StaticLandmarksOn(const fs::path& run, const fs::path& seq, int gt_id, const
   return n;
 }
 
+// True when the run's events include one containing `text`.
+bool HasEvent(const RunSummary& s, const std::string& text) {
+  for (const std::string& e : s.events)
+    if (e.find(text) != std::string::npos) return true;
+  return false;
+}
+
 // The paper's scene 1 over its first 20 frames: the red box moves at frame 15 and must get its
 // own map at once; the static map never loses track.
 TEST(EndToEndScene1, MoverGetsItsOwnMapWithinTwoFrames) {
@@ -283,15 +290,10 @@ TEST(EndToEndScene1, ARelocalisedObjectTakesBackWhatTheStaticMapTookWhileItWasLo
   keep.push_back("detection.reclaim_on_relocalisation=false");
   const RunSummary with = RunOn(tmp / "seq", tmp / "reclaim", fast);
   const RunSummary without = RunOn(tmp / "seq", tmp / "keep", keep);
-  auto has_event = [](const RunSummary& s, const std::string& text) {
-    for (const std::string& e : s.events)
-      if (e.find(text) != std::string::npos) return true;
-    return false;
-  };
-  ASSERT_TRUE(has_event(with, "object map 1 relocalised at frame 38"))
+  ASSERT_TRUE(HasEvent(with, "object map 1 relocalised at frame 38"))
       << "the run no longer loses the box at frame 35: the test needs another loss";
-  EXPECT_TRUE(has_event(with, "reclaimed"));
-  EXPECT_FALSE(has_event(without, "reclaimed"));
+  EXPECT_TRUE(HasEvent(with, "reclaimed"));
+  EXPECT_FALSE(HasEvent(without, "reclaimed"));
   const int on_box_with = StaticLandmarksOn(tmp / "reclaim", tmp / "seq", 1, "", 35, 37);
   const int on_box_without = StaticLandmarksOn(tmp / "keep", tmp / "seq", 1, "", 35, 37);
   // Measured: 21 of 41 stay (those frame 38 did not match, in keyframe segments less than half
@@ -327,13 +329,6 @@ double CsvValue(const fs::path& file, int frame, int map, int column) {
   }
   ADD_FAILURE() << file << " has no row for frame " << frame << " map " << map;
   return 0.0;
-}
-
-// True when the run's events include one containing `text`.
-bool HasEvent(const RunSummary& s, const std::string& text) {
-  for (const std::string& e : s.events)
-    if (e.find(text) != std::string::npos) return true;
-  return false;
 }
 
 // paper_scene1_desk_discrete's first 50 frames, rendered once, run once with the default config
