@@ -4,12 +4,12 @@
 #include <future>
 #include <numeric>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
 
-#include "core/distance.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "core/rng.h"
@@ -152,16 +152,16 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   const std::vector<PlaneHypothesis> hyps =
       PlaneTripletHypotheses(f.planes, candidates, map.planes, centroid, o.plane_hypotheses);
   const FrameRegistrationOptions& v = o.plane_verification;
-  // Built on first use: only frames with a hypothesis (or plane pairs to match) pay for them.
+  // The landmarks' descriptors with their keyframe views, built on first use: only frames with a
+  // hypothesis (or plane pairs to match) pay for them.
   ViewDescriptors views;
-  bool views_built = false;
-  auto keyframe_views = [&]() -> const ViewDescriptors* {
-    if (!o.plane_verification_views) return nullptr;
-    if (!views_built) {
-      views = KeyframeViews(source, map);
-      views_built = true;
+  std::optional<LandmarkDescriptors> descriptors;
+  auto landmark_descriptors = [&]() -> const LandmarkDescriptors& {
+    if (!descriptors) {
+      if (o.plane_verification_views) views = KeyframeViews(source, map);
+      descriptors.emplace(map, views.owner.empty() ? nullptr : &views);
     }
-    return views.owner.empty() ? nullptr : &views;
+    return *descriptors;
   };
   struct Verified {
     RegistrationResult reg;
@@ -174,7 +174,7 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   auto verify = [&](const Rigid3& T, uint64_t s, const std::string& what, double cost,
                     bool is_pair) {
     const std::vector<DescriptorMatch> matches =
-        MatchByProjection(f, map, T, cam, v.projection, keyframe_views());
+        MatchByProjection(f, landmark_descriptors(), T, cam, v.projection);
     const std::vector<IndexPair> planes = MatchPlanes(f.planes, map.planes, T, v.predicted_planes);
     RegistrationResult r = RegisterMatches(f, cam, map, matches, planes, v.ransac, s);
     // Median descriptor distance of the point inliers: the texture decides what the planes'
@@ -217,21 +217,15 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
     // of the nearest of its descriptors (computed once per point): after a turn the right
     // landmark is often not the nearest.
     std::unordered_map<int, std::vector<DescriptorMatch>> nearest;
-    const int dim = map.descriptors.cols;
     const int num_nearest = o.plane_pair_nearest;
     auto nearest_of = [&](int q) -> const std::vector<DescriptorMatch>& {
       auto it = nearest.find(q);
       if (it != nearest.end()) return it->second;
       const float* d = f.descriptors.ptr<float>(q);
+      const LandmarkDescriptors& ld = landmark_descriptors();
       std::vector<float> dist(map.points.size());
       for (int l = 0; l < static_cast<int>(map.points.size()); ++l) {
-        dist[static_cast<size_t>(l)] = SquaredL2(d, map.descriptors.ptr<float>(l), dim);
-      }
-      if (const ViewDescriptors* vw = keyframe_views()) {
-        for (int r = 0; r < vw->descriptors.rows; ++r) {
-          float& e = dist[static_cast<size_t>(vw->owner[static_cast<size_t>(r)])];
-          e = std::min(e, SquaredL2(d, vw->descriptors.ptr<float>(r), dim));
-        }
+        dist[static_cast<size_t>(l)] = ld.SquaredDistance(d, l);
       }
       std::vector<int> order(map.points.size());
       std::iota(order.begin(), order.end(), 0);

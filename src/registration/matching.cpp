@@ -313,12 +313,40 @@ void ProjectionMatchOptions::Check() const {
   JR_CHECK(min_depth_m > 0.0, "ProjectionMatchOptions.min_depth_m must be > 0, got ", min_depth_m);
 }
 
+LandmarkDescriptors::LandmarkDescriptors(const LandmarkSet& map, const ViewDescriptors* views)
+    : map_(map), views_(views) {
+  if (!views || views->owner.empty()) return;
+  const int dim = map.descriptors.cols;
+  JR_CHECK(views->descriptors.rows == static_cast<int>(views->owner.size()) &&
+               views->descriptors.cols == dim && views->descriptors.type() == CV_32F,
+           "LandmarkDescriptors: view descriptors must be CV_32F, one row per owner, ", dim,
+           " columns (got ", views->descriptors.rows, "x", views->descriptors.cols, " for ",
+           views->owner.size(), " owners)");
+  rows_.resize(map.points.size());
+  for (int r = 0; r < static_cast<int>(views->owner.size()); ++r) {
+    const int l = views->owner[static_cast<size_t>(r)];
+    JR_CHECK(l >= 0 && l < static_cast<int>(map.points.size()), "LandmarkDescriptors: view owner ",
+             l, " out of range");
+    rows_[static_cast<size_t>(l)].push_back(r);
+  }
+}
+
 std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame, const LandmarkSet& map,
                                                const Rigid3& map_from_camera,
                                                const Intrinsics& camera,
                                                const ProjectionMatchOptions& options,
                                                const ViewDescriptors* views) {
+  return MatchByProjection(frame, LandmarkDescriptors(map, views), map_from_camera, camera,
+                           options);
+}
+
+std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame,
+                                               const LandmarkDescriptors& landmarks,
+                                               const Rigid3& map_from_camera,
+                                               const Intrinsics& camera,
+                                               const ProjectionMatchOptions& options) {
   options.Check();
+  const LandmarkSet& map = landmarks.map();
   std::vector<DescriptorMatch> out;
   if (frame.points.empty() || map.points.empty()) return out;
   JR_CHECK(frame.descriptors.rows == static_cast<int>(frame.points.size()) &&
@@ -353,22 +381,6 @@ std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame, const
     grid[cy * gw + cx].push_back(l);
   }
   const double r2 = options.radius_px * options.radius_px;
-  const int dim = frame.descriptors.cols;
-  std::vector<std::vector<int>> view_rows;  // per landmark: its rows of views->descriptors
-  if (views && !views->owner.empty()) {
-    JR_CHECK(views->descriptors.rows == static_cast<int>(views->owner.size()) &&
-                 views->descriptors.cols == dim && views->descriptors.type() == CV_32F,
-             "MatchByProjection: view descriptors must be CV_32F, one row per owner, ", dim,
-             " columns (got ", views->descriptors.rows, "x", views->descriptors.cols, " for ",
-             views->owner.size(), " owners)");
-    view_rows.resize(map.points.size());
-    for (int r = 0; r < static_cast<int>(views->owner.size()); ++r) {
-      const int l = views->owner[static_cast<size_t>(r)];
-      JR_CHECK(l >= 0 && l < static_cast<int>(map.points.size()), "MatchByProjection: view owner ",
-               l, " out of range");
-      view_rows[static_cast<size_t>(l)].push_back(r);
-    }
-  }
   std::vector<DescriptorMatch> cand;
   for (int m = 0; m < static_cast<int>(frame.points.size()); ++m) {
     const Eigen::Vector2d& x = frame.points[m].uv;
@@ -379,13 +391,7 @@ std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame, const
       for (int gx = std::max(0, cx - 1); gx <= std::min(gw - 1, cx + 1); ++gx)
         for (int l : grid[gy * gw + gx]) {
           if ((uv[l] - x).squaredNorm() > r2) continue;
-          const float* q = frame.descriptors.ptr<float>(m);
-          float d = SquaredL2(q, map.descriptors.ptr<float>(l), dim);
-          if (!view_rows.empty()) {
-            for (int r : view_rows[static_cast<size_t>(l)])
-              d = std::min(d, SquaredL2(q, views->descriptors.ptr<float>(r), dim));
-          }
-          tb.Offer(l, d);
+          tb.Offer(l, landmarks.SquaredDistance(frame.descriptors.ptr<float>(m), l));
         }
     if (PassesRatio(tb, options.ratio, options.max_distance))
       cand.push_back({m, tb.best, std::sqrt(tb.d1)});

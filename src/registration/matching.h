@@ -3,11 +3,13 @@
 // "Segment-based Registration"): SIFT descriptor matching with Lowe's ratio test, exact or
 // approximate; plane association under a pose hypothesis; point matching by projection with a
 // predicted pose.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
+#include "core/distance.h"
 #include "frontend/types.h"
 #include "geometry/camera.h"
 #include "geometry/rigid3.h"
@@ -137,5 +139,41 @@ std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame, const
                                                const Intrinsics& camera,
                                                const ProjectionMatchOptions& options,
                                                const ViewDescriptors* views = nullptr);
+
+// The descriptors of a LandmarkSet's points together with their optional views: a landmark's
+// distance to a query descriptor is that of the nearest of its descriptors (its row of
+// map.descriptors and every view row it owns). Built once per map and pose search, so that
+// MatchByProjection under many pose hypotheses does not regroup the views each time. Holds
+// references: `map` and `views` must outlive it. Throws Error when the views do not fit the map.
+class LandmarkDescriptors {
+ public:
+  explicit LandmarkDescriptors(const LandmarkSet& map, const ViewDescriptors* views = nullptr);
+  const LandmarkSet& map() const { return map_; }
+  // Squared L2 distance from `query` (map().descriptors.cols floats) to landmark l's nearest
+  // descriptor; l is a LandmarkSet::points index.
+  float SquaredDistance(const float* query, int l) const {
+    const int dim = map_.descriptors.cols;
+    float d = SquaredL2(query, map_.descriptors.ptr<float>(l), dim);
+    if (!rows_.empty()) {
+      for (int r : rows_[static_cast<size_t>(l)])
+        d = std::min(d, SquaredL2(query, views_->descriptors.ptr<float>(r), dim));
+    }
+    return d;
+  }
+
+ private:
+  const LandmarkSet& map_;
+  const ViewDescriptors* views_ = nullptr;
+  std::vector<std::vector<int>> rows_;  // per landmark: its rows of views_->descriptors; empty
+                                        // without views
+};
+
+// MatchByProjection against a prepared LandmarkDescriptors (same result as with its map and
+// views).
+std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame,
+                                               const LandmarkDescriptors& landmarks,
+                                               const Rigid3& map_from_camera,
+                                               const Intrinsics& camera,
+                                               const ProjectionMatchOptions& options);
 
 }  // namespace jr

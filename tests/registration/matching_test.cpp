@@ -217,8 +217,48 @@ TEST(Matching, ByProjectionComparesEveryViewOfALandmark) {
   int chance = 0;
   for (const auto& m : MatchByProjection(frame, map, T, K, o)) chance += m.query == m.train;
   EXPECT_LE(chance, 5);
+  // The same matches against descriptors prepared once (as the relocalisation does for its many
+  // pose hypotheses).
+  const LandmarkDescriptors prepared(map, &views);
+  const auto again = MatchByProjection(frame, prepared, T, K, o);
+  ASSERT_EQ(again.size(), with.size());
+  for (size_t i = 0; i < with.size(); ++i) {
+    EXPECT_EQ(again[i].query, with[i].query);
+    EXPECT_EQ(again[i].train, with[i].train);
+    EXPECT_EQ(again[i].distance, with[i].distance);
+  }
   views.owner.pop_back();
   EXPECT_THROW(MatchByProjection(frame, map, T, K, o, &views), Error);
+  views.owner.push_back(n);  // no such landmark
+  EXPECT_THROW(LandmarkDescriptors(map, &views), Error);
+}
+
+// A landmark's distance is that of the nearest of its descriptors: its own row or any view row it
+// owns, whatever the order of the views.
+TEST(Matching, LandmarkDescriptorsTakeTheNearestOfEveryView) {
+  Rng rng(9);
+  LandmarkSet map;
+  map.points.resize(3);
+  map.descriptors = test::RandomDescriptors(rng, 3);
+  const cv::Mat query = test::RandomDescriptors(rng, 1);
+  ViewDescriptors views;
+  // Landmark 1: a far view, then the query itself; landmark 2: one far view.
+  cv::vconcat(std::vector<cv::Mat>{test::RandomDescriptors(rng, 1), query.clone(),
+                                   test::RandomDescriptors(rng, 1)},
+              views.descriptors);
+  views.owner = {1, 1, 2};
+  const float* q = query.ptr<float>(0);
+  const int dim = map.descriptors.cols;
+  const LandmarkDescriptors with(map, &views), without(map);
+  for (int l = 0; l < 3; ++l) {
+    EXPECT_EQ(without.SquaredDistance(q, l), SquaredL2(q, map.descriptors.ptr<float>(l), dim));
+  }
+  EXPECT_EQ(with.SquaredDistance(q, 0), without.SquaredDistance(q, 0));  // no views
+  EXPECT_EQ(with.SquaredDistance(q, 1), 0.f);
+  EXPECT_EQ(
+      with.SquaredDistance(q, 2),
+      std::min(without.SquaredDistance(q, 2), SquaredL2(q, views.descriptors.ptr<float>(2), dim)));
+  EXPECT_GT(without.SquaredDistance(q, 1), 0.f);
 }
 
 }  // namespace
