@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 #include <set>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "core/error.h"
 
@@ -58,6 +59,43 @@ bool NeedsKeyframe(const Map& map, const Rigid3& map_from_camera,
   return true;
 }
 
+namespace {
+
+// in.depth on the pixels of the frame segments that are this map's (their plane is classified to
+// it, or at least half of their points are), 0 elsewhere: what the map saw of itself. Empty when
+// the frame has no segment labels of the depth's size.
+cv::Mat MapDepth(const FrameFeatures& f, const MapUpdateInput& in) {
+  JR_CHECK(in.depth.type() == CV_32F, "UpdateMap: depth must be CV_32F, got type ",
+           in.depth.type());
+  if (f.segment_labels.size() != in.depth.size() || f.segment_labels.type() != CV_32S) {
+    return cv::Mat();
+  }
+  const std::unordered_set<int> points(in.points.begin(), in.points.end());
+  const std::unordered_set<int> planes(in.planes.begin(), in.planes.end());
+  std::vector<char> mine(f.segments.size(), 0);
+  for (size_t s = 0; s < f.segments.size(); ++s) {
+    const Segment& seg = f.segments[s];
+    size_t n = 0;
+    for (int p : seg.points) n += points.count(p);
+    mine[s] = (seg.plane >= 0 && planes.count(seg.plane)) || (n > 0 && 2 * n >= seg.points.size());
+  }
+  cv::Mat out(in.depth.size(), CV_32F, cv::Scalar(0));
+  for (int v = 0; v < out.rows; ++v) {
+    const int* lab = f.segment_labels.ptr<int>(v);
+    const float* z = in.depth.ptr<float>(v);
+    float* o = out.ptr<float>(v);
+    for (int u = 0; u < out.cols; ++u) {
+      const int s = lab[u];
+      if (s >= 0 && static_cast<size_t>(s) < mine.size() && mine[static_cast<size_t>(s)]) {
+        o[u] = z[u];
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 MapUpdateResult UpdateMap(Map* map, const MapUpdateInput& in, const MappingOptions& options) {
   JR_CHECK(map && in.features && in.camera, "UpdateMap: null input");
   MapUpdateResult r;
@@ -71,6 +109,8 @@ MapUpdateResult UpdateMap(Map* map, const MapUpdateInput& in, const MappingOptio
   kf.frame = in.frame;
   kf.timestamp = in.timestamp;
   kf.map_from_camera = T;
+  kf.image = in.image.clone();
+  if (!in.depth.empty()) kf.depth = MapDepth(f, in);
 
   std::unordered_map<int, LandmarkId> point_match, plane_match;
   for (const auto& m : in.point_matches) {

@@ -65,6 +65,12 @@ struct Keyframe {
   std::vector<LandmarkId> point_landmark;  // per entry of points: its landmark, or -1 (2D points)
   std::vector<LandmarkId> plane_landmark;  // per entry of planes
   std::vector<KeyframeSegment> segments;
+  // With registration.photometric_verification, object maps' keyframes keep the frame's
+  // PhotometricImage (CV_8U) and its depth (CV_32F, metres) on the pixels of the segments that
+  // were this map's (0 elsewhere: only the map's own surface is co-visible), for
+  // ScorePhotometric; else empty.
+  cv::Mat image;
+  cv::Mat depth;
 };
 
 class Map {
@@ -128,6 +134,8 @@ struct MapUpdateInput {
   std::vector<MeasurementLandmark> point_matches;
   std::vector<MeasurementLandmark> plane_matches;
   bool force_keyframe = false;  // map initialisation
+  cv::Mat image, depth;         // copied into the keyframe (Keyframe::image; depth on this map's
+                                // segments only) when given
 };
 
 struct MapUpdateResult {

@@ -225,6 +225,13 @@ void Describe(PlaneHypothesisOptions& o, V& v) {
   v("degeneracy", o.degeneracy);
 }
 template <class V>
+void Describe(PhotometricOptions& o, V& v) {
+  v("pixel_stride", o.pixel_stride);
+  v("max_depth_diff_m", o.max_depth_diff_m);
+  v("min_pixels", o.min_pixels);
+  v("blur_sigma_px", o.blur_sigma_px);
+}
+template <class V>
 void Describe(RegistrationConfig& o, V& v) {
   v("frame", o.frame);
   v("object_frame", o.object_frame);
@@ -243,6 +250,10 @@ void Describe(RegistrationConfig& o, V& v) {
   v("plane_pair_nearest", o.plane_pair_nearest);
   v("plane_pair_poses", o.plane_pair_poses);
   v("plane_pair_extra_inliers", o.plane_pair_extra_inliers);
+  v("photometric_verification", o.photometric_verification);
+  v("photometric_min_ncc", o.photometric_min_ncc);
+  v("photometric_min_inliers", o.photometric_min_inliers);
+  v("photometric", o.photometric);
   v("plane_hypotheses", o.plane_hypotheses);
   v("plane_verification", o.plane_verification);
 }

@@ -19,6 +19,10 @@ void RegistrationConfig::Check() const {
   JR_CHECK(plane_pair_poses >= 1 && plane_pair_poses <= 16,
            "registration.plane_pair_poses must be in [1, 16]");
   JR_CHECK(plane_pair_extra_inliers >= 0, "registration.plane_pair_extra_inliers must be >= 0");
+  JR_CHECK(photometric_min_ncc > -1.0 && photometric_min_ncc <= 1.0,
+           "registration.photometric_min_ncc must be in (-1, 1]");
+  JR_CHECK(photometric_min_inliers >= 3, "registration.photometric_min_inliers must be >= 3");
+  photometric.Check();
 }
 
 void DetectionOptions::Check() const {

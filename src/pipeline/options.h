@@ -7,6 +7,7 @@
 #include "frontend/frontend.h"
 #include "mapping/bundle_adjustment.h"
 #include "mapping/map.h"
+#include "mapping/photometric.h"
 #include "registration/plane_hypotheses.h"
 #include "registration/registration.h"
 
@@ -112,6 +113,21 @@ struct RegistrationConfig {
   // A pose from a pair counts only with this many inliers beyond min_object_inliers, >= 0: pairs
   // give many more hypotheses than triplets, and each has a free slide only one point fixed.
   int plane_pair_extra_inliers = 2;
+  // Photometric verification of the plane hypotheses (beyond the paper; ScorePhotometric in
+  // mapping/photometric.h): object maps' keyframes keep the frame's smoothed grey image and depth,
+  // and each hypothesis's pose carries the pixels of its plane inliers' segments into the keyframe
+  // that sees most of them. With a verdict (photometric.min_pixels co-visible pixels): a triplet's
+  // pose with an NCC of at least photometric_min_ncc counts with photometric_min_inliers (>= 3)
+  // point and plane inliers, below min_object_inliers and the RANSAC inlier ratio (after a turn
+  // the right pose has few SIFT inliers: a face seen 50 deg off matches badly); a pair's pose
+  // (weaker: one point fixes its slide) with min_object_inliers, the check standing in for
+  // plane_pair_extra_inliers only. Such poses win over every pose without; a pose below the NCC
+  // is rejected whatever its inliers (a box's symmetric wrong poses). Without a verdict the
+  // inlier bars decide as before.
+  bool photometric_verification = false;
+  double photometric_min_ncc = 0.6;  // (-1, 1]
+  int photometric_min_inliers = 5;
+  PhotometricOptions photometric;
   PlaneHypothesisOptions plane_hypotheses;
   FrameRegistrationOptions plane_verification = DefaultPlaneHypothesisVerification();
   void Check() const;

@@ -16,6 +16,7 @@
 #include "core/timer.h"
 #include "frontend/frontend.h"
 #include "geometry/align.h"
+#include "mapping/photometric.h"
 #include "registration/matching.h"
 #include "registration/plane_hypotheses.h"
 
@@ -135,7 +136,9 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
                                              const Map& source, const LandmarkSet& map,
                                              const std::unordered_set<int>& static_planes,
                                              const RegistrationConfig& o, int min_inliers,
-                                             uint64_t seed) {
+                                             uint64_t seed, const cv::Mat& photo_image,
+                                             const cv::Mat& depth, bool* photometric) {
+  *photometric = false;
   RegistrationResult best;
   best.reason = "no plane hypothesis verified";
   const size_t min_planes = o.plane_pair_hypotheses ? 2 : 3;
@@ -166,6 +169,8 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   struct Verified {
     RegistrationResult reg;
     double median_distance;
+    bool photometric = false;  // passed the photometric check (RegistrationConfig)
+    double ncc = 0.0;
   };
   std::vector<Verified> verified;
   // A plane pair's pose counts only with min_inliers + plane_pair_extra_inliers inliers (weaker
@@ -188,13 +193,47 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
       std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
       median = dist[dist.size() / 2];
     }
-    if (r.success && is_pair && r.num_inliers < min_inliers + extra) {
+    // The photometric check (RegistrationConfig::photometric_verification): the pixels of the
+    // frame planes associated with the map's planes under the pose, as RegisterMatches
+    // re-associates them.
+    bool photo_ok = false;
+    PhotometricScore ps;
+    if (!photo_image.empty() && r.num_inliers >= o.photometric_min_inliers) {
+      std::vector<int> segments;
+      for (const IndexPair& p :
+           MatchPlanes(f.planes, map.planes, r.map_from_camera,
+                       {v.ransac.plane_max_angle_deg, v.ransac.plane_max_offset_m})) {
+        const int sg = f.planes[static_cast<size_t>(p.measurement)].segment;
+        if (sg >= 0) segments.push_back(sg);
+      }
+      ps = ScorePhotometric(photo_image, depth, f.segment_labels, segments, cam, r.map_from_camera,
+                            source, o.photometric);
+      // A pair's pose (one point fixes its slide) passes with min_inliers: the check stands in
+      // for the pairs' extra inliers only. A triplet's passes with photometric_min_inliers.
+      const int needed =
+          is_pair ? std::max(min_inliers, o.photometric_min_inliers) : o.photometric_min_inliers;
+      if (ps.verdict() && ps.ncc >= o.photometric_min_ncc && r.num_inliers >= needed) {
+        photo_ok = true;
+        r.success = true;
+        r.reason.clear();
+      } else if (ps.verdict() && ps.ncc < o.photometric_min_ncc) {
+        r.success = false;
+        r.reason = "photometric NCC " + std::to_string(ps.ncc) + " below " +
+                   std::to_string(o.photometric_min_ncc);
+      }
+    }
+    if (r.success && is_pair && !photo_ok && r.num_inliers < min_inliers + extra) {
       r.success = false;
       r.reason = "fewer than " + std::to_string(min_inliers + extra) + " inliers for a plane pair";
     }
     LogDebug("  ", what, " (cost ", cost, "): ", r.success ? "ok" : r.reason, " (", r.num_matched,
-             " matched, ", r.num_inliers, " inliers, median descriptor distance ", median, ")");
-    if (r.success) verified.push_back({std::move(r), median});
+             " matched, ", r.num_inliers, " inliers, median descriptor distance ", median,
+             ps.verdict() ? ", photometric NCC " + std::to_string(ps.ncc) + " over " +
+                                std::to_string(ps.pixels) + " pixels, contrast " +
+                                std::to_string(ps.contrast)
+                          : std::string(),
+             ")");
+    if (r.success) verified.push_back({std::move(r), median, photo_ok, ps.ncc});
   };
   for (size_t h = 0; h < hyps.size(); ++h) {
     verify(hyps[h].map_from_camera, seed + h, "plane hypothesis " + std::to_string(h), hyps[h].cost,
@@ -202,10 +241,14 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   }
   // Pairs only when no triplet verified with the inliers the caller needs.
   bool enough = false;
-  for (const Verified& x : verified) enough = enough || x.reg.num_inliers >= min_inliers;
+  for (const Verified& x : verified) {
+    enough = enough || x.reg.num_inliers >= min_inliers || x.photometric;
+  }
   if (!enough && o.plane_pair_hypotheses) {
     // Triplets below the caller's bar would be rejected by it: they must not outrank a pair.
-    std::erase_if(verified, [&](const Verified& x) { return x.reg.num_inliers < min_inliers; });
+    std::erase_if(verified, [&](const Verified& x) {
+      return x.reg.num_inliers < min_inliers && !x.photometric;
+    });
     const std::vector<PlanePair> pairs =
         PlanePairCandidates(f.planes, candidates, map.planes, o.plane_hypotheses, o.plane_pair_max);
     // The 3D points of each frame plane's segment.
@@ -327,9 +370,17 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   // Of the hypotheses within plane_hypothesis_min_lead inliers of the most, the first (cheapest)
   // one whose point inliers match best (lowest median descriptor distance) wins; with a lead of
   // 0, the first with the most inliers.
+  // A photometrically verified pose wins over every other: the one with the highest NCC.
+  Verified* win = nullptr;
+  for (Verified& x : verified) {
+    if (x.photometric && (!win || x.ncc > win->ncc)) win = &x;
+  }
+  if (win) {
+    *photometric = true;
+    return std::move(win->reg);
+  }
   int most = 0;
   for (const Verified& x : verified) most = std::max(most, x.reg.num_inliers);
-  Verified* win = nullptr;
   for (Verified& x : verified) {
     if (most - x.reg.num_inliers > o.plane_hypothesis_min_lead) continue;
     if (!win || (o.plane_hypothesis_min_lead > 0 && x.median_distance < win->median_distance)) {
@@ -949,6 +1000,18 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   const cv::Mat& depth = x.images.depth;
   const FrameFeatures& f = x.fr.features;
   ms["frontend"] = x.frontend_ms;
+  // RegistrationConfig::photometric_verification: the frame's smoothed grey image, for the check
+  // and for the object maps' new keyframes (UpdateMap copies it and the depth).
+  cv::Mat photo_image;
+  if (o.registration.photometric_verification && !x.images.bgr.empty() && depth.type() == CV_32F &&
+      depth.size() == x.images.bgr.size()) {
+    photo_image = PhotometricImage(x.images.bgr, o.registration.photometric);
+  }
+  auto keep_images = [&](MapUpdateInput* in) {
+    if (photo_image.empty()) return;
+    in->image = photo_image;
+    in->depth = depth;
+  };
 
   auto finish = [&](FrameOutput& res) {
     for (const Map& m : maps_) res.stats[m.id()] = Stats(m);
@@ -1060,6 +1123,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     if (!ob.points.empty() || !ob.planes.empty()) {
       maps_.emplace_back(1);
       maps_[1].created_frame = frame;
+      keep_images(&ob);
       UpdateMap(&maps_[1], ob, o.mapping);
       I.tracks.emplace_back();
       I.tracks[1].Localised(Rigid3::Identity(), frame);
@@ -1145,11 +1209,15 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
           if (!recent) static_planes.insert(m.measurement);
         }
       }
-      const RegistrationResult pl = RegisterByPlaneHypotheses(
-          f, I.cam, maps_[k], all, static_planes, o.registration, o.min_object_inliers, s + 11);
+      bool photometric = false;
+      const RegistrationResult pl =
+          RegisterByPlaneHypotheses(f, I.cam, maps_[k], all, static_planes, o.registration,
+                                    o.min_object_inliers, s + 11, photo_image, depth, &photometric);
       if (pl.success) {
-        oregs[k] = FuseObjectRegistrations(pl, SegmentRegistrationResult{}, o.registration,
-                                           o.min_object_inliers);
+        // A photometrically verified pose counts with photometric_min_inliers.
+        oregs[k] = FuseObjectRegistrations(
+            pl, SegmentRegistrationResult{}, o.registration,
+            photometric ? std::min(o.min_object_inliers, pl.num_inliers) : o.min_object_inliers);
         oregs[k].by_planes = oregs[k].success;
         // The frame planes associated with the map's planes under the verified pose are the
         // object's faces: their segments are matched segments (Algorithm 1 gives them to the
@@ -1577,6 +1645,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         const MapId id = static_cast<MapId>(maps_.size());
         maps_.emplace_back(id);
         maps_.back().created_frame = frame;
+        keep_images(&in);
         UpdateMap(&maps_.back(), in, o.mapping);
         I.tracks.emplace_back();
         MapTrack& tr = I.tracks.back();
@@ -1644,6 +1713,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     }
     in.point_matches = pin;
     in.plane_matches = plin;
+    if (k > 0) keep_images(&in);
     if (UpdateMap(&maps_[static_cast<size_t>(k)], in, o.mapping).keyframe_added) {
       new_keyframes.push_back(k);
     }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <opencv2/core.hpp>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -152,6 +153,44 @@ TEST(UpdateMap, UnknownMatchedLandmarkBecomesNewLandmark) {
   const MapUpdateResult r = UpdateMap(&map, in, MappingOptions{});
   EXPECT_EQ(r.new_points, 4);
   EXPECT_EQ(r.new_observations, 0);
+}
+
+// With images (registration.photometric_verification) a keyframe keeps the image and the depth
+// of the segments that are this map's only: segment 0's plane is classified to it, segment 1 has
+// 1 of its 5 points in it, and the pixels without a segment are nobody's.
+TEST(UpdateMap, AKeyframeKeepsTheDepthOfItsOwnSegmentsOnly) {
+  const Intrinsics k;
+  FrameFeatures f = MakeFrame(RandomPoints(10, 3), k);
+  f.segment_labels = cv::Mat(k.height, k.width, CV_32S, cv::Scalar(-1));
+  f.segment_labels.rowRange(0, 100).setTo(0);
+  f.segment_labels.rowRange(100, 200).setTo(1);
+  Map map(1);
+  MapUpdateInput in = AllOf(f, k, Rigid3::Identity(), 0);
+  in.points = {0, 5};  // segment 0's first point, one of segment 1's five
+  in.image = cv::Mat(k.height, k.width, CV_8U, cv::Scalar(7));
+  in.depth = cv::Mat(k.height, k.width, CV_32F, cv::Scalar(1.5));
+  ASSERT_TRUE(UpdateMap(&map, in, MappingOptions{}).keyframe_added);
+  const Keyframe& kf = map.keyframes().back();
+  ASSERT_EQ(kf.image.size(), in.image.size());
+  EXPECT_EQ(kf.image.at<uint8_t>(300, 300), 7);
+  EXPECT_NE(kf.image.data, in.image.data) << "the keyframe must own a copy";
+  EXPECT_EQ(kf.depth.at<float>(50, 10), 1.5f);  // segment 0
+  EXPECT_EQ(kf.depth.at<float>(150, 10), 0.f);  // segment 1: not this map's
+  EXPECT_EQ(kf.depth.at<float>(300, 10), 0.f);  // no segment
+  EXPECT_EQ(cv::countNonZero(kf.depth), 100 * k.width);
+  // Three of segment 1's five points make it this map's too.
+  Map again(2);
+  in.points = {0, 5, 6, 7};
+  in.planes = {};
+  ASSERT_TRUE(UpdateMap(&again, in, MappingOptions{}).keyframe_added);
+  EXPECT_EQ(again.keyframes().back().depth.at<float>(150, 10), 1.5f);
+  EXPECT_EQ(again.keyframes().back().depth.at<float>(50, 10), 0.f);  // 1 of 5 points, no plane
+  // Without images a keyframe keeps none.
+  Map bare(3);
+  MapUpdateInput plain = AllOf(f, k, Rigid3::Identity(), 0);
+  ASSERT_TRUE(UpdateMap(&bare, plain, MappingOptions{}).keyframe_added);
+  EXPECT_TRUE(bare.keyframes().back().image.empty());
+  EXPECT_TRUE(bare.keyframes().back().depth.empty());
 }
 
 TEST(LandmarkSetOf, LastNKeyframesAndAll) {

@@ -89,7 +89,11 @@ TEST(PipelineConfig, UnknownKeysWrongTypesAndBadValuesAreErrors) {
       {"detection.min_outlier_ratio=0", "min_outlier_ratio"},
       {"detection.min_outlier_ratio_large=1.5", "min_outlier_ratio_large"},
       {"registration.plane_hypothesis_min_lead=-1", "plane_hypothesis_min_lead"},
-      {"frontend.planes.merge_normal_k_sigma=-1", "merge_normal_k_sigma"}};
+      {"frontend.planes.merge_normal_k_sigma=-1", "merge_normal_k_sigma"},
+      {"registration.photometric_min_ncc=1.5", "photometric_min_ncc"},
+      {"registration.photometric_min_inliers=2", "photometric_min_inliers"},
+      {"registration.photometric.pixel_stride=0", "pixel_stride"},
+      {"registration.photometric.min_pixels=1", "min_pixels"}};
   for (const auto& [set, field] : bad) {
     EXPECT_NE(ErrorOf([&set] { ResolvePipelineConfig("", {set}); }).find(field), std::string::npos)
         << set;

@@ -452,6 +452,28 @@ TEST_F(EndToEndScene1Turns, PlanePairsFindTheBoxAfterTheTurnWithTheFastPreset) {
   EXPECT_EQ(FirstFoundAfterTheTurn(b), -1) << "the box was found without plane pairs";
 }
 
+// On scene 1 rendered with noise and texture seed 7 the right pose after the box's 50 deg turn is
+// among the plane hypotheses but verifies with 6-7 SIFT inliers at an inlier ratio of 0.29-0.39
+// (min_object_inliers is 8, the ratio bar 0.4), and so do the box's symmetric wrong poses: with
+// the default config the box is lost for good. The photometric check
+// (registration.photometric_verification) carries the pixels of the box's faces, by each pose,
+// into the keyframe that sees most of them: the right pose lines the textures up (NCC 0.8 and
+// more), the wrong ones carry them onto other faces (below 0.4). With it the box is found in the
+// turn's own frame and right from then on.
+TEST_F(EndToEndScene1Turns, PhotometricVerificationFindsTheBoxAfterTheTurnOnAnotherRender) {
+  test::TempDir tmp;
+  Render("paper_scene1_desk_discrete", 50, tmp / "seq", 7);
+  RunOn(tmp / "seq", tmp / "photometric", {"registration.photometric_verification=true"}, 0);
+  RunOn(tmp / "seq", tmp / "bars", {}, 0);
+  Eval(tmp / "photometric", tmp / "seq");
+  Eval(tmp / "bars", tmp / "seq");
+  const auto a = ObjectErrors(tmp / "photometric", 1), b = ObjectErrors(tmp / "bars", 1);
+  EXPECT_EQ(FirstFoundAfterTheTurn(a), 45);
+  ExpectBoxRightFrom(a, 45);
+  EXPECT_EQ(FirstFoundAfterTheTurn(b), -1) << "found without the photometric check: the case "
+                                              "this test is about no longer arises";
+}
+
 // At frame 25 the box turns a face into view that its map has no landmark of: 6 of that plane
 // segment's 31 points are inliers of the box, and its plane is one. The whole segment goes to the
 // box (detection.whole_claimed_planes). Without that the rest goes to the static map, whose

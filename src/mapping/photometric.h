@@ -1,0 +1,46 @@
+#pragma once
+// Photometric verification of an object-map pose (beyond the paper): the frame's pixels of given
+// segments, lifted with the frame's depth, are carried by a pose hypothesis into a keyframe of the
+// map that kept its (smoothed) intensity and depth images, and compared there by normalised cross
+// correlation. A right pose lines the textures up; a box's symmetric wrong poses (the planes and
+// the few SIFT inliers of a face seen 50 degrees off agree with them as well) carry the pixels to
+// another face's texture, or to where the keyframe saw something else. docs/pipeline.md.
+#include <opencv2/core/mat.hpp>
+#include <vector>
+
+#include "geometry/camera.h"
+#include "geometry/rigid3.h"
+#include "mapping/map.h"
+
+namespace jr {
+
+struct PhotometricOptions {
+  int pixel_stride = 3;             // every stride-th pixel of the segments in u and v, >= 1
+  double max_depth_diff_m = 0.015;  // co-visibility: the keyframe's depth agrees within this, > 0
+  int min_pixels = 300;             // co-visible pixels for a verdict, >= 2
+  double blur_sigma_px = 3.0;       // Gaussian smoothing of the intensities, >= 0
+  void Check() const;
+};
+
+// An intensity image as the check compares it: grey, smoothed with blur_sigma_px, CV_8U.
+cv::Mat PhotometricImage(const cv::Mat& bgr_or_gray, const PhotometricOptions& options);
+
+struct PhotometricScore {
+  int pixels = 0;            // co-visible pixels in the keyframe that decided
+  double ncc = 0.0;          // their normalised cross correlation, [-1, 1]; 0 without a verdict
+  KeyframeId keyframe = -1;  // the keyframe with the most co-visible pixels, -1 without a verdict
+  double contrast = 0.0;     // the smaller standard deviation of the two sides' intensities
+  bool verdict() const { return keyframe >= 0; }
+};
+
+// The pixels of `frame_labels` (CV_32S) equal to one of `segments`, with positive depth in
+// `frame_depth` (CV_32F, metres), mapped by map_from_camera into every keyframe of `map` holding
+// an image and a depth (Keyframe::image, Keyframe::depth); the keyframe with the most co-visible
+// pixels (projected inside it, its depth within max_depth_diff_m) decides, if it has min_pixels.
+// `frame_image` is PhotometricImage of the frame.
+PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& frame_depth,
+                                  const cv::Mat& frame_labels, const std::vector<int>& segments,
+                                  const Intrinsics& camera, const Rigid3& map_from_camera,
+                                  const Map& map, const PhotometricOptions& options);
+
+}  // namespace jr

@@ -1,0 +1,150 @@
+// ScorePhotometric (mapping/photometric.h): a textured plane seen by a keyframe and by a frame
+// from another pose, rendered exactly (ray-plane intersection, bilinear texture lookup).
+#include "mapping/photometric.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "core/rng.h"
+
+namespace jr {
+namespace {
+
+constexpr double kPlaneZ = 1.0;  // the plane z = 1 m of the map (= keyframe camera) frame
+
+Intrinsics SmallCamera() {
+  Intrinsics k;
+  k.fx = k.fy = 160.0;
+  k.cx = 79.5;
+  k.cy = 59.5;
+  k.width = 160;
+  k.height = 120;
+  return k;
+}
+
+// Keyframe image: smoothed noise as seen from the identity pose (the texture lives on the plane,
+// in keyframe pixels).
+cv::Mat Texture(uint64_t seed) {
+  Rng rng(seed);
+  cv::Mat t(120, 160, CV_32F);
+  for (int v = 0; v < t.rows; ++v)
+    for (int u = 0; u < t.cols; ++u) t.at<float>(v, u) = static_cast<float>(rng.Uniform(0, 255));
+  cv::GaussianBlur(t, t, cv::Size(0, 0), 1.5);
+  cv::normalize(t, t, 0, 255, cv::NORM_MINMAX);
+  cv::Mat out;
+  t.convertTo(out, CV_8U);
+  return out;
+}
+
+// The plane seen from map_from_camera: each pixel's ray meets the plane; its intensity is the
+// texture's there (bilinear), its depth the hit's z in this camera. Pixels whose hit falls outside
+// the texture get depth 0.
+void Render(const cv::Mat& texture, const Intrinsics& k, const Rigid3& map_from_camera,
+            cv::Mat* image, cv::Mat* depth) {
+  *image = cv::Mat(k.height, k.width, CV_8U, cv::Scalar(0));
+  *depth = cv::Mat(k.height, k.width, CV_32F, cv::Scalar(0));
+  const Eigen::Vector3d o = map_from_camera.translation;
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      const Eigen::Vector3d dir = map_from_camera.R() * k.Ray(u, v);
+      if (std::abs(dir.z()) < 1e-9) continue;
+      const double s = (kPlaneZ - o.z()) / dir.z();
+      if (s <= 0) continue;
+      const Eigen::Vector2d uv = k.Project(o + s * dir);
+      if (uv.x() < 0 || uv.y() < 0 || uv.x() > texture.cols - 1.001 ||
+          uv.y() > texture.rows - 1.001)
+        continue;
+      cv::Mat px;
+      cv::getRectSubPix(texture, cv::Size(1, 1), cv::Point2f(uv.x(), uv.y()), px, CV_32F);
+      image->at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(px.at<float>(0, 0));
+      depth->at<float>(v, u) = static_cast<float>((map_from_camera.Inverse() * (o + s * dir)).z());
+    }
+  }
+}
+
+class Photometric : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    o_.blur_sigma_px = 1.0;
+    o_.pixel_stride = 2;
+    o_.min_pixels = 200;
+    texture_ = Texture(3);
+    Keyframe kf;
+    kf.id = 0;
+    kf.map_from_camera = Rigid3::Identity();
+    cv::Mat depth;
+    Render(texture_, k_, kf.map_from_camera, &kf.image, &depth);
+    kf.image = PhotometricImage(kf.image, o_);
+    kf.depth = depth;
+    map_.mutable_keyframes().push_back(kf);
+    // The frame: 6 cm to the side, 4 cm closer, turned 8 deg about the vertical.
+    truth_ = Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(8 * M_PI / 180, Eigen::Vector3d::UnitY())),
+                    Eigen::Vector3d(0.06, 0.0, 0.04));
+    cv::Mat image;
+    Render(texture_, k_, truth_, &image, &depth_);
+    image_ = PhotometricImage(image, o_);
+    labels_ = cv::Mat(k_.height, k_.width, CV_32S, cv::Scalar(0));
+  }
+  PhotometricScore Score(const Rigid3& pose, const std::vector<int>& segments = {0}) const {
+    return ScorePhotometric(image_, depth_, labels_, segments, k_, pose, map_, o_);
+  }
+  Intrinsics k_ = SmallCamera();
+  PhotometricOptions o_;
+  cv::Mat texture_, image_, depth_, labels_;
+  Map map_{1};
+  Rigid3 truth_;
+};
+
+TEST_F(Photometric, TheTruePoseLinesTheTexturesUp) {
+  const PhotometricScore s = Score(truth_);
+  ASSERT_TRUE(s.verdict());
+  EXPECT_EQ(s.keyframe, 0);
+  EXPECT_GT(s.pixels, 1500);
+  EXPECT_GT(s.ncc, 0.9);
+}
+
+// Turned 180 deg about the optical axis, the frame's pixels land on the plane at the same depth
+// (co-visible) but on another part of its texture; shifted by 3 cm they land a few texture blobs
+// off.
+TEST_F(Photometric, WrongPosesOnTheSameSurfaceDoNotCorrelate) {
+  const Rigid3 turned =
+      truth_ * Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ())),
+                      Eigen::Vector3d::Zero());
+  const PhotometricScore t = Score(turned);
+  ASSERT_TRUE(t.verdict());
+  EXPECT_LT(std::abs(t.ncc), 0.3);
+  const Rigid3 shifted(truth_.rotation, truth_.translation + Eigen::Vector3d(0.03, 0.0, 0.0));
+  const PhotometricScore s = Score(shifted);
+  ASSERT_TRUE(s.verdict());
+  EXPECT_LT(s.ncc, 0.5);
+  EXPECT_GT(Score(truth_).ncc - s.ncc, 0.4);
+}
+
+// A pose that puts the pixels 10 cm in front of the surface the keyframe saw: not co-visible, no
+// verdict; nor without pixels of the given segments, or without keyframe images.
+TEST_F(Photometric, NoVerdictWithoutCoVisiblePixels) {
+  const Rigid3 in_front(truth_.rotation, truth_.translation + Eigen::Vector3d(0.0, 0.0, -0.1));
+  EXPECT_FALSE(Score(in_front).verdict());
+  EXPECT_FALSE(Score(truth_, {5}).verdict());
+  EXPECT_FALSE(Score(truth_, {}).verdict());
+  Map bare{2};
+  bare.mutable_keyframes().push_back(map_.keyframes()[0]);
+  bare.mutable_keyframes()[0].image = cv::Mat();
+  EXPECT_FALSE(ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, bare, o_).verdict());
+}
+
+TEST_F(Photometric, BadInputIsAClearError) {
+  EXPECT_THROW(ScorePhotometric(image_, cv::Mat(depth_.size(), CV_16U, cv::Scalar(0)), labels_, {0},
+                                k_, truth_, map_, o_),
+               Error);
+  PhotometricOptions bad = o_;
+  bad.pixel_stride = 0;
+  EXPECT_THROW(ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, map_, bad), Error);
+  EXPECT_THROW(PhotometricImage(cv::Mat(4, 4, CV_32F), o_), Error);
+}
+
+}  // namespace
+}  // namespace jr
