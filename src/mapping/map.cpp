@@ -67,6 +67,10 @@ namespace {
 cv::Mat MapDepth(const FrameFeatures& f, const MapUpdateInput& in) {
   JR_CHECK(in.depth.type() == CV_32F, "UpdateMap: depth must be CV_32F, got type ",
            in.depth.type());
+  JR_CHECK(in.image.empty() || (in.image.type() == CV_8U && in.image.size() == in.depth.size()),
+           "UpdateMap: the image must be CV_8U of the depth's size (got type ", in.image.type(),
+           ", ", in.image.cols, "x", in.image.rows, " for depth ", in.depth.cols, "x",
+           in.depth.rows, ")");
   if (f.segment_labels.size() != in.depth.size() || f.segment_labels.type() != CV_32S) {
     return cv::Mat();
   }

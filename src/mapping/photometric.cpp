@@ -13,8 +13,9 @@ void PhotometricOptions::Check() const {
   JR_CHECK(max_depth_diff_m > 0.0, "PhotometricOptions.max_depth_diff_m must be > 0, got ",
            max_depth_diff_m);
   JR_CHECK(min_pixels >= 2, "PhotometricOptions.min_pixels must be >= 2, got ", min_pixels);
-  JR_CHECK(blur_sigma_px >= 0.0, "PhotometricOptions.blur_sigma_px must be >= 0, got ",
-           blur_sigma_px);
+  JR_CHECK(blur_sigma_px >= 0.0 && blur_sigma_px <= 50.0,
+           "PhotometricOptions.blur_sigma_px must be in [0, 50], got ", blur_sigma_px);
+  JR_CHECK(std::isfinite(max_depth_diff_m), "PhotometricOptions.max_depth_diff_m must be finite");
 }
 
 cv::Mat PhotometricImage(const cv::Mat& bgr_or_gray, const PhotometricOptions& options) {
@@ -46,7 +47,11 @@ PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& fra
   JR_CHECK(frame_image.type() == CV_8U && frame_depth.type() == CV_32F &&
                frame_labels.type() == CV_32S && frame_image.size() == frame_depth.size() &&
                frame_image.size() == frame_labels.size(),
-           "ScorePhotometric: needs a CV_8U image, CV_32F depth and CV_32S labels of one size");
+           "ScorePhotometric: needs a CV_8U image, CV_32F depth and CV_32S labels of one size (got "
+           "types ",
+           frame_image.type(), ", ", frame_depth.type(), ", ", frame_labels.type(), " and sizes ",
+           frame_image.cols, "x", frame_image.rows, ", ", frame_depth.cols, "x", frame_depth.rows,
+           ", ", frame_labels.cols, "x", frame_labels.rows, ")");
   struct Sample {
     Eigen::Vector3d p;  // in the frame's camera
     double intensity;

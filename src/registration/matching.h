@@ -148,6 +148,7 @@ std::vector<DescriptorMatch> MatchByProjection(const FrameFeatures& frame, const
 class LandmarkDescriptors {
  public:
   explicit LandmarkDescriptors(const LandmarkSet& map, const ViewDescriptors* views = nullptr);
+  LandmarkDescriptors(LandmarkSet&&, const ViewDescriptors* = nullptr) = delete;  // keeps a ref
   const LandmarkSet& map() const { return map_; }
   // Squared L2 distance from `query` (map().descriptors.cols floats) to landmark l's nearest
   // descriptor; l is a LandmarkSet::points index.

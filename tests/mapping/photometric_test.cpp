@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
@@ -72,14 +73,22 @@ class Photometric : public ::testing::Test {
     o_.pixel_stride = 2;
     o_.min_pixels = 200;
     texture_ = Texture(3);
-    Keyframe kf;
-    kf.id = 0;
-    kf.map_from_camera = Rigid3::Identity();
-    cv::Mat depth;
-    Render(texture_, k_, kf.map_from_camera, &kf.image, &depth);
-    kf.image = PhotometricImage(kf.image, o_);
-    kf.depth = depth;
-    map_.mutable_keyframes().push_back(kf);
+    // Keyframe 0 near the frame (not at the map origin, so that a wrong composition of the poses
+    // would carry the pixels elsewhere); keyframe 1 40 cm to the side, seeing less of the frame's
+    // part of the plane: keyframe 0 decides.
+    const Rigid3 kf_poses[2] = {
+        Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(5 * M_PI / 180, Eigen::Vector3d::UnitX())),
+               Eigen::Vector3d(-0.04, 0.03, 0.02)),
+        Rigid3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.4, 0.0, 0.0))};
+    for (int i = 0; i < 2; ++i) {
+      Keyframe kf;
+      kf.id = i;
+      kf.map_from_camera = kf_poses[i];
+      cv::Mat image;
+      Render(texture_, k_, kf.map_from_camera, &image, &kf.depth);
+      kf.image = PhotometricImage(image, o_);
+      map_.mutable_keyframes().push_back(kf);
+    }
     // The frame: 6 cm to the side, 4 cm closer, turned 8 deg about the vertical.
     truth_ = Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(8 * M_PI / 180, Eigen::Vector3d::UnitY())),
                     Eigen::Vector3d(0.06, 0.0, 0.04));
@@ -104,6 +113,14 @@ TEST_F(Photometric, TheTruePoseLinesTheTexturesUp) {
   EXPECT_EQ(s.keyframe, 0);
   EXPECT_GT(s.pixels, 1500);
   EXPECT_GT(s.ncc, 0.9);
+  // Through keyframe 1 alone the same pose also lines the textures up, over fewer pixels.
+  Map far{3};
+  far.mutable_keyframes().push_back(map_.keyframes()[1]);
+  const PhotometricScore f = ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, far, o_);
+  ASSERT_TRUE(f.verdict());
+  EXPECT_EQ(f.keyframe, 1);
+  EXPECT_LT(f.pixels, s.pixels);
+  EXPECT_GT(f.ncc, 0.9);
 }
 
 // Turned 180 deg about the optical axis, the frame's pixels land on the plane at the same depth
@@ -131,8 +148,8 @@ TEST_F(Photometric, NoVerdictWithoutCoVisiblePixels) {
   EXPECT_FALSE(Score(truth_, {5}).verdict());
   EXPECT_FALSE(Score(truth_, {}).verdict());
   Map bare{2};
-  bare.mutable_keyframes().push_back(map_.keyframes()[0]);
-  bare.mutable_keyframes()[0].image = cv::Mat();
+  bare.mutable_keyframes() = map_.keyframes();
+  for (Keyframe& kf : bare.mutable_keyframes()) kf.image = cv::Mat();
   EXPECT_FALSE(ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, bare, o_).verdict());
 }
 
@@ -144,6 +161,9 @@ TEST_F(Photometric, BadInputIsAClearError) {
   bad.pixel_stride = 0;
   EXPECT_THROW(ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, map_, bad), Error);
   EXPECT_THROW(PhotometricImage(cv::Mat(4, 4, CV_32F), o_), Error);
+  bad = o_;
+  bad.blur_sigma_px = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(bad.Check(), Error);
 }
 
 }  // namespace
