@@ -19,6 +19,9 @@ struct PhotometricOptions {
   double max_depth_diff_m = 0.015;  // co-visibility: the keyframe's depth agrees within this, > 0
   int min_pixels = 300;             // co-visible pixels for a verdict, >= 2
   double blur_sigma_px = 3.0;       // Gaussian smoothing of the intensities, >= 0
+  // Texture for a verdict: both sides' standard deviation (grey levels, after the blur) at least
+  // this. On a face without texture the NCC is noise, and would veto or pass a pose at random.
+  double min_contrast = 6.0;  // >= 0
   void Check() const;
 };
 
@@ -30,13 +33,16 @@ struct PhotometricScore {
   double ncc = 0.0;          // their normalised cross correlation, [-1, 1]; 0 without a verdict
   KeyframeId keyframe = -1;  // the keyframe with the most co-visible pixels, -1 without a verdict
   double contrast = 0.0;     // the smaller standard deviation of the two sides' intensities
-  bool verdict() const { return keyframe >= 0; }
+  bool textured = false;     // contrast >= PhotometricOptions::min_contrast
+  // The keyframe that decided had min_pixels co-visible pixels, with texture on both sides.
+  bool verdict() const { return keyframe >= 0 && textured; }
 };
 
 // The pixels of `frame_labels` (CV_32S) equal to one of `segments`, with positive depth in
 // `frame_depth` (CV_32F, metres), mapped by map_from_camera into every keyframe of `map` holding
 // an image and a depth (Keyframe::image, Keyframe::depth); the keyframe with the most co-visible
-// pixels (projected inside it, its depth within max_depth_diff_m) decides, if it has min_pixels.
+// pixels (projected inside it, its depth within max_depth_diff_m) decides, if it has min_pixels;
+// it gives a verdict if both sides have min_contrast.
 // `frame_image` is PhotometricImage of the frame.
 PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& frame_depth,
                                   const cv::Mat& frame_labels, const std::vector<int>& segments,

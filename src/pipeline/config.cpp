@@ -230,6 +230,7 @@ void Describe(PhotometricOptions& o, V& v) {
   v("max_depth_diff_m", o.max_depth_diff_m);
   v("min_pixels", o.min_pixels);
   v("blur_sigma_px", o.blur_sigma_px);
+  v("min_contrast", o.min_contrast);
 }
 template <class V>
 void Describe(RegistrationConfig& o, V& v) {

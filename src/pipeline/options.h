@@ -123,9 +123,10 @@ struct RegistrationConfig {
   // turn the right pose has few SIFT inliers: a face seen 50 deg off matches badly); a pair's pose
   // (weaker: one point fixes its slide) with min_object_inliers, the check standing in for
   // plane_pair_extra_inliers only. Such poses win over every pose without; a pose below the NCC
-  // is rejected whatever its inliers (a box's symmetric wrong poses). Without a verdict the
-  // inlier bars decide as before.
-  bool photometric_verification = false;
+  // is rejected whatever its inliers (a box's symmetric wrong poses). Without a verdict (too few
+  // co-visible pixels, or too little texture: photometric.min_contrast) the inlier bars decide as
+  // without the check. On by default since session 25 (docs/pipeline.md, step 3).
+  bool photometric_verification = true;
   double photometric_min_ncc = 0.6;  // (-1, 1]
   int photometric_min_inliers = 5;
   PhotometricOptions photometric;

@@ -228,10 +228,11 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
     }
     LogDebug("  ", what, " (cost ", cost, "): ", r.success ? "ok" : r.reason, " (", r.num_matched,
              " matched, ", r.num_inliers, " inliers, median descriptor distance ", median,
-             ps.verdict() ? ", photometric NCC " + std::to_string(ps.ncc) + " over " +
-                                std::to_string(ps.pixels) + " pixels, contrast " +
-                                std::to_string(ps.contrast)
-                          : std::string(),
+             ps.keyframe >= 0 ? ", photometric NCC " + std::to_string(ps.ncc) + " over " +
+                                    std::to_string(ps.pixels) + " pixels, contrast " +
+                                    std::to_string(ps.contrast) +
+                                    (ps.textured ? std::string() : " (too low: no verdict)")
+                              : std::string(),
              ")");
     if (r.success) verified.push_back({std::move(r), median, photo_ok, ps.ncc});
   };

@@ -153,6 +153,33 @@ TEST_F(Photometric, NoVerdictWithoutCoVisiblePixels) {
   EXPECT_FALSE(ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, bare, o_).verdict());
 }
 
+// A face without texture (the same plane, its texture faded to 3 grey levels): the keyframe that
+// decides is found, but both sides' contrast is below min_contrast, so there is no verdict,
+// whatever the NCC; with min_contrast 0 the same pixels give one.
+TEST_F(Photometric, NoVerdictOnAFaceWithoutContrast) {
+  cv::Mat faint;
+  texture_.convertTo(faint, CV_8U, 3.0 / 255.0, 126.0);
+  Map flat{4};
+  Keyframe kf = map_.keyframes()[0];
+  cv::Mat image;
+  Render(faint, k_, kf.map_from_camera, &image, &kf.depth);
+  kf.image = PhotometricImage(image, o_);
+  flat.mutable_keyframes().push_back(kf);
+  cv::Mat depth;
+  Render(faint, k_, truth_, &image, &depth);
+  const cv::Mat frame = PhotometricImage(image, o_);
+  const PhotometricScore s = ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, flat, o_);
+  EXPECT_EQ(s.keyframe, 0);
+  EXPECT_GT(s.pixels, 1500);
+  EXPECT_LT(s.contrast, o_.min_contrast);
+  EXPECT_FALSE(s.verdict());
+  // The textured plane's contrast is far above the bar.
+  EXPECT_GT(Score(truth_).contrast, 4 * o_.min_contrast);
+  PhotometricOptions any = o_;
+  any.min_contrast = 0.0;
+  EXPECT_TRUE(ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, flat, any).verdict());
+}
+
 TEST_F(Photometric, BadInputIsAClearError) {
   EXPECT_THROW(ScorePhotometric(image_, cv::Mat(depth_.size(), CV_16U, cv::Scalar(0)), labels_, {0},
                                 k_, truth_, map_, o_),
@@ -163,6 +190,9 @@ TEST_F(Photometric, BadInputIsAClearError) {
   EXPECT_THROW(PhotometricImage(cv::Mat(4, 4, CV_32F), o_), Error);
   bad = o_;
   bad.blur_sigma_px = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(bad.Check(), Error);
+  bad = o_;
+  bad.min_contrast = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(bad.Check(), Error);
 }
 

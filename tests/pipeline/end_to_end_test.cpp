@@ -286,6 +286,7 @@ TEST(EndToEndScene1, ARelocalisedObjectTakesBackWhatTheStaticMapTookWhileItWasLo
   std::vector<std::string> fast = FastPresetSets();
   fast.push_back("registration.plane_verification_views=false");
   fast.push_back("registration.plane_pair_hypotheses=false");
+  fast.push_back("registration.photometric_verification=false");
   std::vector<std::string> keep = fast;
   keep.push_back("detection.reclaim_on_relocalisation=false");
   const RunSummary with = RunOn(tmp / "seq", tmp / "reclaim", fast);
@@ -394,16 +395,20 @@ TEST_F(EndToEndScene1Turns, PlaneHypothesesFindTheBoxWithinTwoFramesOfItsFiftyDe
 // hypotheses also use such planes when their landmark is newer than the box map's last tracked
 // frame (registration.plane_hypotheses_on_recent_static); without that the box is tried only in
 // frame 45. On run seed 0 (the acceptance runs' seed), verifying against the creating
-// descriptors only (registration.plane_verification_views off), the best hypothesis at 45
+// descriptors only (registration.plane_verification_views off) and by the inlier bars alone
+// (registration.photometric_verification off), the best hypothesis at 45
 // verifies with one inlier too few, and the box is found at 47 with the rule and not at all
 // without it. (With every view's descriptor it verifies at 45 with 9.)
 TEST_F(EndToEndScene1Turns, PlaneHypothesesAlsoUseTheFacesTheStaticMapTookWhileTheBoxWasLost) {
-  const RunSummary with =
-      RunOn(Dir() / "seq", Dir() / "seed0", {"registration.plane_verification_views=false"}, 0);
-  RunOn(Dir() / "seq", Dir() / "old_static",
-        {"registration.plane_verification_views=false",
-         "registration.plane_hypotheses_on_recent_static=false"},
-        0);
+  const RunSummary with = RunOn(Dir() / "seq", Dir() / "seed0",
+                                {"registration.plane_verification_views=false",
+                                 "registration.photometric_verification=false"},
+                                0);
+  RunOn(
+      Dir() / "seq", Dir() / "old_static",
+      {"registration.plane_verification_views=false", "registration.photometric_verification=false",
+       "registration.plane_hypotheses_on_recent_static=false"},
+      0);
   EXPECT_TRUE(HasEvent(with, "(plane hypotheses)"));
   Eval(Dir() / "seed0", Dir() / "seq");
   Eval(Dir() / "old_static", Dir() / "seq");
@@ -415,12 +420,16 @@ TEST_F(EndToEndScene1Turns, PlaneHypothesesAlsoUseTheFacesTheStaticMapTookWhileT
 }
 
 // The verification compares every keyframe's descriptor of a landmark
-// (registration.plane_verification_views): on run seed 0 the right hypothesis at frame 45 then
+// (registration.plane_verification_views): on run seed 0, by the inlier bars alone
+// (registration.photometric_verification off), the right hypothesis at frame 45 then
 // verifies with 9 inliers (7 with the creating descriptors only, one short), so the box is found
 // in the turn's own frame instead of at 47.
 TEST_F(EndToEndScene1Turns, EveryViewOfALandmarkVerifiesTheBoxInTheTurnsOwnFrame) {
-  RunOn(Dir() / "seq", Dir() / "views", {}, 0);
-  RunOn(Dir() / "seq", Dir() / "creating", {"registration.plane_verification_views=false"}, 0);
+  RunOn(Dir() / "seq", Dir() / "views", {"registration.photometric_verification=false"}, 0);
+  RunOn(Dir() / "seq", Dir() / "creating",
+        {"registration.plane_verification_views=false",
+         "registration.photometric_verification=false"},
+        0);
   Eval(Dir() / "views", Dir() / "seq");
   Eval(Dir() / "creating", Dir() / "seq");
   const auto a = ObjectErrors(Dir() / "views", 1), b = ObjectErrors(Dir() / "creating", 1);
@@ -434,10 +443,13 @@ TEST_F(EndToEndScene1Turns, EveryViewOfALandmarkVerifiesTheBoxInTheTurnsOwnFrame
 // saw: no frame triple matches three of its planes. A pair of faces it knows fixes the rotation and
 // the pose up to a slide along their edge, and one point match fixes that
 // (registration.plane_pair_hypotheses). With them the box is found after the turn and right from
-// then on; without them it stays lost in frames 45-49.
+// then on; without them it stays lost in frames 45-49 (both by the inlier bars alone:
+// registration.photometric_verification off).
 TEST_F(EndToEndScene1Turns, PlanePairsFindTheBoxAfterTheTurnWithTheFastPreset) {
   const std::vector<std::string> fast = FastPresetSets();
   std::vector<std::string> pairs = fast, triplets = fast;
+  for (auto* sets : {&pairs, &triplets})
+    sets->push_back("registration.photometric_verification=false");
   pairs.push_back("registration.plane_pair_hypotheses=true");
   triplets.push_back("registration.plane_pair_hypotheses=false");
   RunOn(Dir() / "seq", Dir() / "fast_pairs", pairs);
@@ -454,17 +466,17 @@ TEST_F(EndToEndScene1Turns, PlanePairsFindTheBoxAfterTheTurnWithTheFastPreset) {
 
 // On scene 1 rendered with noise and texture seed 7 the right pose after the box's 50 deg turn is
 // among the plane hypotheses but verifies with 6-7 SIFT inliers at an inlier ratio of 0.29-0.39
-// (min_object_inliers is 8, the ratio bar 0.4), and so do the box's symmetric wrong poses: with
-// the default config the box is lost for good. The photometric check
-// (registration.photometric_verification) carries the pixels of the box's faces, by each pose,
+// (min_object_inliers is 8, the ratio bar 0.4), and so do the box's symmetric wrong poses: by the
+// inlier bars alone the box is lost for good. The photometric check (on by default;
+// registration.photometric_verification) carries the pixels of the box's faces, by each pose,
 // into the keyframe that sees most of them: the right pose lines the textures up (NCC 0.8 and
 // more), the wrong ones carry them onto other faces (below 0.4). With it the box is found in the
 // turn's own frame and right from then on.
 TEST_F(EndToEndScene1Turns, PhotometricVerificationFindsTheBoxAfterTheTurnOnAnotherRender) {
   test::TempDir tmp;
   Render("paper_scene1_desk_discrete", 50, tmp / "seq", 7);
-  RunOn(tmp / "seq", tmp / "photometric", {"registration.photometric_verification=true"}, 0);
-  RunOn(tmp / "seq", tmp / "bars", {}, 0);
+  RunOn(tmp / "seq", tmp / "photometric", {}, 0);  // the default
+  RunOn(tmp / "seq", tmp / "bars", {"registration.photometric_verification=false"}, 0);
   Eval(tmp / "photometric", tmp / "seq");
   Eval(tmp / "bars", tmp / "seq");
   const auto a = ObjectErrors(tmp / "photometric", 1), b = ObjectErrors(tmp / "bars", 1);
@@ -496,7 +508,8 @@ TEST_F(EndToEndScene1Turns, AFaceWhosePlaneTheBoxClaimedGoesToTheBoxWhole) {
   EXPECT_LT(on_box_with, on_box_without / 4) << on_box_with << " of " << on_box_without;
 }
 
-// On run seed 1, without the whole-plane rule (whose new landmarks at frame 25 change what
+// On run seed 1, by the inlier bars alone (registration.photometric_verification off), without
+// the whole-plane rule (whose new landmarks at frame 25 change what
 // verifies at 45) and verifying against the creating descriptors only
 // (registration.plane_verification_views off), two hypotheses verify at the 50 deg turn with 8
 // inliers each: the right pose and one turned by 120 deg (a box's faces are symmetric as planes).
@@ -506,7 +519,8 @@ TEST_F(EndToEndScene1Turns, AFaceWhosePlaneTheBoxClaimedGoesToTheBoxWhole) {
 // the same poses under either rule; so does seed 1 with the all-views verification alone.)
 TEST_F(EndToEndScene1Turns, DescriptorDistanceDecidesBetweenSymmetricPlaneHypotheses) {
   const std::vector<std::string> old = {"detection.whole_claimed_planes=false",
-                                        "registration.plane_verification_views=false"};
+                                        "registration.plane_verification_views=false",
+                                        "registration.photometric_verification=false"};
   std::vector<std::string> most = old;
   most.push_back("registration.plane_hypothesis_min_lead=0");
   RunOn(Dir() / "seq", Dir() / "lead", old, 1);
