@@ -15,8 +15,8 @@ void PhotometricOptions::Check() const {
   JR_CHECK(min_pixels >= 2, "PhotometricOptions.min_pixels must be >= 2, got ", min_pixels);
   JR_CHECK(blur_sigma_px >= 0.0 && blur_sigma_px <= 50.0,
            "PhotometricOptions.blur_sigma_px must be in [0, 50], got ", blur_sigma_px);
-  JR_CHECK(min_contrast >= 0.0 && min_contrast <= 255.0,
-           "PhotometricOptions.min_contrast must be in [0, 255], got ", min_contrast);
+  JR_CHECK(min_contrast >= 0.0 && min_contrast <= 127.5,
+           "PhotometricOptions.min_contrast must be in [0, 127.5], got ", min_contrast);
   JR_CHECK(std::isfinite(max_depth_diff_m), "PhotometricOptions.max_depth_diff_m must be finite");
 }
 
@@ -98,8 +98,10 @@ PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& fra
     best.keyframe = kf.id;
     const double va = saa - sa * sa / n, vb = sbb - sb * sb / n;
     best.ncc = va > 0 && vb > 0 ? (sab - sa * sb / n) / std::sqrt(va * vb) : 0.0;
-    best.contrast = std::sqrt(std::max(0.0, std::min(va, vb)) / n);
-    best.textured = best.contrast >= options.min_contrast;
+    best.frame_contrast = std::sqrt(std::max(0.0, va) / n);
+    best.keyframe_contrast = std::sqrt(std::max(0.0, vb) / n);
+    best.frame_textured = best.frame_contrast >= options.min_contrast;
+    best.keyframe_textured = best.keyframe_contrast >= options.min_contrast;
   }
   return best;
 }

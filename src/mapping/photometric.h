@@ -19,9 +19,10 @@ struct PhotometricOptions {
   double max_depth_diff_m = 0.015;  // co-visibility: the keyframe's depth agrees within this, > 0
   int min_pixels = 300;             // co-visible pixels for a verdict, >= 2
   double blur_sigma_px = 3.0;       // Gaussian smoothing of the intensities, >= 0
-  // Texture for a verdict: both sides' standard deviation (grey levels, after the blur) at least
-  // this. On a face without texture the NCC is noise, and would veto or pass a pose at random.
-  double min_contrast = 6.0;  // >= 0
+  // Texture (the standard deviation of the intensities, grey levels, after the blur): the frame's
+  // side needs this for a verdict, the keyframe's side for a verdict for the pose. On a face
+  // without texture the NCC is noise, and would veto or pass a pose at random.
+  double min_contrast = 6.0;  // [0, 127.5] (an 8-bit standard deviation is at most 127.5)
   void Check() const;
 };
 
@@ -30,19 +31,26 @@ cv::Mat PhotometricImage(const cv::Mat& bgr_or_gray, const PhotometricOptions& o
 
 struct PhotometricScore {
   int pixels = 0;            // co-visible pixels in the keyframe that decided
-  double ncc = 0.0;          // their normalised cross correlation, [-1, 1]; 0 without a verdict
-  KeyframeId keyframe = -1;  // the keyframe with the most co-visible pixels, -1 without a verdict
-  double contrast = 0.0;     // the smaller standard deviation of the two sides' intensities
-  bool textured = false;     // contrast >= PhotometricOptions::min_contrast
-  // The keyframe that decided had min_pixels co-visible pixels, with texture on both sides.
-  bool verdict() const { return keyframe >= 0 && textured; }
+  double ncc = 0.0;          // their normalised cross correlation, [-1, 1]; 0 if none decided
+  KeyframeId keyframe = -1;  // the keyframe with the most co-visible pixels, if >= min_pixels
+  // The standard deviation of each side's intensities over those pixels (grey levels), and
+  // whether it reaches PhotometricOptions::min_contrast.
+  double frame_contrast = 0.0, keyframe_contrast = 0.0;
+  bool frame_textured = false, keyframe_textured = false;
+  // A verdict: a keyframe decided and the frame's side has texture (a face without texture says
+  // nothing: its NCC is noise).
+  bool verdict() const { return keyframe >= 0 && frame_textured; }
+  // The verdict is for the pose: the textures line up (NCC >= min_ncc), and the keyframe's side
+  // has texture too. A textured face carried onto where the keyframe saw none (a box's plain
+  // face) is a verdict against.
+  bool Agrees(double min_ncc) const { return verdict() && keyframe_textured && ncc >= min_ncc; }
 };
 
 // The pixels of `frame_labels` (CV_32S) equal to one of `segments`, with positive depth in
 // `frame_depth` (CV_32F, metres), mapped by map_from_camera into every keyframe of `map` holding
 // an image and a depth (Keyframe::image, Keyframe::depth); the keyframe with the most co-visible
 // pixels (projected inside it, its depth within max_depth_diff_m) decides, if it has min_pixels;
-// it gives a verdict if both sides have min_contrast.
+// it gives a verdict if the frame's side has min_contrast.
 // `frame_image` is PhotometricImage of the frame.
 PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& frame_depth,
                                   const cv::Mat& frame_labels, const std::vector<int>& segments,

@@ -212,14 +212,15 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
       // for the pairs' extra inliers only. A triplet's passes with photometric_min_inliers.
       const int needed =
           is_pair ? std::max(min_inliers, o.photometric_min_inliers) : o.photometric_min_inliers;
-      if (ps.verdict() && ps.ncc >= o.photometric_min_ncc && r.num_inliers >= needed) {
+      if (ps.Agrees(o.photometric_min_ncc) && r.num_inliers >= needed) {
         photo_ok = true;
         r.success = true;
         r.reason.clear();
-      } else if (ps.verdict() && ps.ncc < o.photometric_min_ncc) {
+      } else if (ps.verdict() && !ps.Agrees(o.photometric_min_ncc)) {
         r.success = false;
-        r.reason = "photometric NCC " + std::to_string(ps.ncc) + " below " +
-                   std::to_string(o.photometric_min_ncc);
+        r.reason = ps.keyframe_textured ? "photometric NCC " + std::to_string(ps.ncc) + " below " +
+                                              std::to_string(o.photometric_min_ncc)
+                                        : std::string("photometric: no texture in the keyframe");
       }
     }
     if (r.success && is_pair && !photo_ok && r.num_inliers < min_inliers + extra) {
@@ -230,8 +231,9 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
              " matched, ", r.num_inliers, " inliers, median descriptor distance ", median,
              ps.keyframe >= 0 ? ", photometric NCC " + std::to_string(ps.ncc) + " over " +
                                     std::to_string(ps.pixels) + " pixels, contrast " +
-                                    std::to_string(ps.contrast) +
-                                    (ps.textured ? std::string() : " (too low: no verdict)")
+                                    std::to_string(ps.frame_contrast) + " / " +
+                                    std::to_string(ps.keyframe_contrast) +
+                                    (ps.verdict() ? std::string() : " (no verdict)")
                               : std::string(),
              ")");
     if (r.success) verified.push_back({std::move(r), median, photo_ok, ps.ncc});

@@ -153,10 +153,13 @@ TEST_F(Photometric, NoVerdictWithoutCoVisiblePixels) {
   EXPECT_FALSE(ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, bare, o_).verdict());
 }
 
-// A face without texture (the same plane, its texture faded to 3 grey levels): the keyframe that
-// decides is found, but both sides' contrast is below min_contrast, so there is no verdict,
-// whatever the NCC; with min_contrast 0 the same pixels give one.
-TEST_F(Photometric, NoVerdictOnAFaceWithoutContrast) {
+// A face without texture: the same plane with its texture faded to 3 grey levels, in the frame,
+// in the keyframe, or in both. The keyframe that decides is the same in every case.
+// - Both faint: no verdict, whatever the NCC (with min_contrast 0 the same pixels give one).
+// - Only the frame's side faint: no verdict either (the frame's face says nothing).
+// - Only the keyframe's side faint: a verdict, against the pose (a textured face carried onto
+//   where the keyframe saw none).
+TEST_F(Photometric, AFaceWithoutTextureGivesNoVerdictAndCannotPassAPose) {
   cv::Mat faint;
   texture_.convertTo(faint, CV_8U, 3.0 / 255.0, 126.0);
   Map flat{4};
@@ -168,16 +171,37 @@ TEST_F(Photometric, NoVerdictOnAFaceWithoutContrast) {
   cv::Mat depth;
   Render(faint, k_, truth_, &image, &depth);
   const cv::Mat frame = PhotometricImage(image, o_);
-  const PhotometricScore s = ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, flat, o_);
-  EXPECT_EQ(s.keyframe, 0);
-  EXPECT_GT(s.pixels, 1500);
-  EXPECT_LT(s.contrast, o_.min_contrast);
-  EXPECT_FALSE(s.verdict());
-  // The textured plane's contrast is far above the bar.
-  EXPECT_GT(Score(truth_).contrast, 4 * o_.min_contrast);
+
+  const PhotometricScore both = ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, flat, o_);
+  EXPECT_EQ(both.keyframe, 0);
+  EXPECT_GT(both.pixels, 1500);
+  EXPECT_LT(both.frame_contrast, o_.min_contrast);
+  EXPECT_LT(both.keyframe_contrast, o_.min_contrast);
+  EXPECT_FALSE(both.verdict());
+  EXPECT_FALSE(both.Agrees(-1.0));
   PhotometricOptions any = o_;
   any.min_contrast = 0.0;
   EXPECT_TRUE(ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, flat, any).verdict());
+
+  const PhotometricScore frame_flat =
+      ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, map_, o_);
+  EXPECT_EQ(frame_flat.keyframe, 0);
+  EXPECT_LT(frame_flat.frame_contrast, o_.min_contrast);
+  EXPECT_GT(frame_flat.keyframe_contrast, 4 * o_.min_contrast);
+  EXPECT_FALSE(frame_flat.verdict());
+
+  const PhotometricScore kf_flat =
+      ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, flat, o_);
+  EXPECT_EQ(kf_flat.keyframe, 0);
+  EXPECT_GT(kf_flat.frame_contrast, 4 * o_.min_contrast);
+  EXPECT_LT(kf_flat.keyframe_contrast, o_.min_contrast);
+  EXPECT_TRUE(kf_flat.verdict());
+  EXPECT_FALSE(kf_flat.Agrees(-1.0));
+
+  // Textured on both sides, the true pose agrees.
+  const PhotometricScore textured = Score(truth_);
+  EXPECT_TRUE(textured.Agrees(0.9));
+  EXPECT_FALSE(textured.Agrees(textured.ncc + 0.01));
 }
 
 TEST_F(Photometric, BadInputIsAClearError) {

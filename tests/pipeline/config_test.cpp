@@ -93,7 +93,9 @@ TEST(PipelineConfig, UnknownKeysWrongTypesAndBadValuesAreErrors) {
       {"registration.photometric_min_ncc=1.5", "photometric_min_ncc"},
       {"registration.photometric_min_inliers=2", "photometric_min_inliers"},
       {"registration.photometric.pixel_stride=0", "pixel_stride"},
-      {"registration.photometric.min_pixels=1", "min_pixels"}};
+      {"registration.photometric.min_pixels=1", "min_pixels"},
+      {"registration.photometric.min_contrast=-1", "min_contrast"},
+      {"registration.photometric.min_contrast=128", "min_contrast"}};
   for (const auto& [set, field] : bad) {
     EXPECT_NE(ErrorOf([&set] { ResolvePipelineConfig("", {set}); }).find(field), std::string::npos)
         << set;

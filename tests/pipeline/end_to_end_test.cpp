@@ -282,7 +282,8 @@ TEST(EndToEndScene1, ARelocalisedObjectTakesBackWhatTheStaticMapTookWhileItWasLo
   Render("paper_scene1_desk_discrete", 40, tmp / "seq");
   // Verifying plane hypotheses against every view's descriptors finds the box at frame 36 in
   // this run (plane hypotheses), and with plane pairs it is not relocalised at 38 either, so the
-  // loss the test needs comes from triplets alone, verified by the creating descriptors only.
+  // loss the test needs comes from triplets alone, verified by the creating descriptors and the
+  // inlier bars only (the photometric check off).
   std::vector<std::string> fast = FastPresetSets();
   fast.push_back("registration.plane_verification_views=false");
   fast.push_back("registration.plane_pair_hypotheses=false");
@@ -376,7 +377,9 @@ RunSummary* EndToEndScene1Turns::summary_ = nullptr;
 // at 45); without them it stays lost. Measured on the acceptance render's first 50 frames, run
 // seeds 0-7, before the all-views verification (registration.plane_verification_views): found at
 // frame 45 on seeds 1-7 and at 47 on seed 0 (at 45 its best hypothesis verified with 7 inliers,
-// one short of min_object_inliers), pose errors 5-6 mm and 0.3-0.7 deg from then on.
+// one short of min_object_inliers), pose errors 5-6 mm and 0.3-0.7 deg from then on. (Those
+// numbers are by the inlier bars alone; this test's runs use the default, the photometric check
+// on: it acts only inside the plane hypotheses, which the run "none" turns off.)
 TEST_F(EndToEndScene1Turns, PlaneHypothesesFindTheBoxWithinTwoFramesOfItsFiftyDegreeTurn) {
   RunOn(Dir() / "seq", Dir() / "none", {"registration.plane_relocalisation=false"});
   Eval(Dir() / "none", Dir() / "seq");
