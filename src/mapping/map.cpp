@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
@@ -113,8 +114,22 @@ MapUpdateResult UpdateMap(Map* map, const MapUpdateInput& in, const MappingOptio
   kf.frame = in.frame;
   kf.timestamp = in.timestamp;
   kf.map_from_camera = T;
-  kf.image = in.image.clone();
-  if (!in.depth.empty()) kf.depth = MapDepth(f, in);
+  if (!in.depth.empty()) {
+    const cv::Mat depth = MapDepth(f, in);
+    if (!depth.empty()) {
+      // Cropped to the map's own pixels (Keyframe::image_origin).
+      cv::Mat mask;
+      cv::compare(depth, 0.0, mask, cv::CMP_GT);
+      const cv::Rect box = cv::boundingRect(mask);
+      if (!box.empty()) {
+        kf.depth = depth(box).clone();
+        if (!in.image.empty()) kf.image = in.image(box).clone();
+        kf.image_origin = box.tl();
+      }
+    }
+  } else {
+    kf.image = in.image.clone();
+  }
 
   std::unordered_map<int, LandmarkId> point_match, plane_match;
   for (const auto& m : in.point_matches) {

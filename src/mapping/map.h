@@ -68,9 +68,13 @@ struct Keyframe {
   // With registration.photometric_verification, object maps' keyframes keep the frame's
   // PhotometricImage (CV_8U) and its depth (CV_32F, metres) on the pixels of the segments that
   // were this map's (0 elsewhere: only the map's own surface is co-visible), for
-  // ScorePhotometric; else empty.
+  // ScorePhotometric; else empty. Both are cropped to the bounding box of those pixels (an
+  // object is a small part of the frame: 1.5 MB a keyframe uncropped at 640x480), whose top-left
+  // frame pixel is image_origin: image(v, u) is frame pixel (u + image_origin.x, v +
+  // image_origin.y). Empty if the map had no pixel in the frame.
   cv::Mat image;
   cv::Mat depth;
+  cv::Point image_origin{0, 0};
 };
 
 class Map {

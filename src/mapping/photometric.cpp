@@ -84,8 +84,9 @@ PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& fra
       const Eigen::Vector3d p = kf_from_camera * s.p;
       if (p.z() <= 0.05) continue;
       const Eigen::Vector2d uv = camera.Project(p);
-      const int u = static_cast<int>(std::lround(uv.x()));
-      const int v = static_cast<int>(std::lround(uv.y()));
+      // The keyframe's images are cropped (Keyframe::image_origin).
+      const int u = static_cast<int>(std::lround(uv.x())) - kf.image_origin.x;
+      const int v = static_cast<int>(std::lround(uv.y())) - kf.image_origin.y;
       if (u < 0 || v < 0 || u >= kf.depth.cols || v >= kf.depth.rows) continue;
       const float zk = kf.depth.at<float>(v, u);
       if (!(zk > 0.f) || std::abs(zk - p.z()) > options.max_depth_diff_m) continue;

@@ -170,21 +170,33 @@ TEST(UpdateMap, AKeyframeKeepsTheDepthOfItsOwnSegmentsOnly) {
   in.image = cv::Mat(k.height, k.width, CV_8U, cv::Scalar(7));
   in.depth = cv::Mat(k.height, k.width, CV_32F, cv::Scalar(1.5));
   ASSERT_TRUE(UpdateMap(&map, in, MappingOptions{}).keyframe_added);
+  // Both images are cropped to the map's pixels: segment 0's rows 0-99.
   const Keyframe& kf = map.keyframes().back();
-  ASSERT_EQ(kf.image.size(), in.image.size());
-  EXPECT_EQ(kf.image.at<uint8_t>(300, 300), 7);
+  EXPECT_EQ(kf.image_origin, cv::Point(0, 0));
+  ASSERT_EQ(kf.depth.size(), cv::Size(k.width, 100));
+  ASSERT_EQ(kf.image.size(), kf.depth.size());
+  EXPECT_EQ(kf.image.at<uint8_t>(50, 300), 7);
   EXPECT_NE(kf.image.data, in.image.data) << "the keyframe must own a copy";
   EXPECT_EQ(kf.depth.at<float>(50, 10), 1.5f);  // segment 0
-  EXPECT_EQ(kf.depth.at<float>(150, 10), 0.f);  // segment 1: not this map's
-  EXPECT_EQ(kf.depth.at<float>(300, 10), 0.f);  // no segment
+  // Every kept pixel is segment 0's: segment 1 (not this map's) and the pixels without a
+  // segment are outside the crop.
   EXPECT_EQ(cv::countNonZero(kf.depth), 100 * k.width);
-  // Three of segment 1's five points make it this map's too.
+  // Three of segment 1's five points make it this map's too: rows 100-199.
   Map again(2);
   in.points = {0, 5, 6, 7};
   in.planes = {};
   ASSERT_TRUE(UpdateMap(&again, in, MappingOptions{}).keyframe_added);
-  EXPECT_EQ(again.keyframes().back().depth.at<float>(150, 10), 1.5f);
-  EXPECT_EQ(again.keyframes().back().depth.at<float>(50, 10), 0.f);  // 1 of 5 points, no plane
+  const Keyframe& kf2 = again.keyframes().back();
+  EXPECT_EQ(kf2.image_origin, cv::Point(0, 100));
+  ASSERT_EQ(kf2.depth.size(), cv::Size(k.width, 100));
+  EXPECT_EQ(kf2.depth.at<float>(50, 10), 1.5f);           // frame pixel (10, 150)
+  EXPECT_EQ(cv::countNonZero(kf2.depth), 100 * k.width);  // not segment 0 (1 of 5, no plane)
+  // A map with no pixel of its own in the frame keeps no image.
+  Map none(4);
+  in.points = {};
+  ASSERT_TRUE(UpdateMap(&none, in, MappingOptions{}).keyframe_added);
+  EXPECT_TRUE(none.keyframes().back().image.empty());
+  EXPECT_TRUE(none.keyframes().back().depth.empty());
   // Without images a keyframe keeps none.
   Map bare(3);
   MapUpdateInput plain = AllOf(f, k, Rigid3::Identity(), 0);

@@ -121,6 +121,26 @@ TEST_F(Photometric, TheTruePoseLinesTheTexturesUp) {
   EXPECT_EQ(f.keyframe, 1);
   EXPECT_LT(f.pixels, s.pixels);
   EXPECT_GT(f.ncc, 0.9);
+  // Keyframes keep their images cropped to their own pixels (Keyframe::image_origin). A crop
+  // scores exactly as the whole images with the depth outside the crop zeroed.
+  const cv::Rect box(30, 20, 90, 70);
+  Keyframe zeroed = map_.keyframes()[0];
+  zeroed.depth = cv::Mat(zeroed.depth.size(), CV_32F, cv::Scalar(0));
+  map_.keyframes()[0].depth(box).copyTo(zeroed.depth(box));
+  Keyframe crop = map_.keyframes()[0];
+  crop.image = crop.image(box).clone();
+  crop.depth = crop.depth(box).clone();
+  crop.image_origin = box.tl();
+  Map a{5}, b{6};
+  a.mutable_keyframes().push_back(zeroed);
+  b.mutable_keyframes().push_back(crop);
+  const PhotometricScore za = ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, a, o_);
+  const PhotometricScore cb = ScorePhotometric(image_, depth_, labels_, {0}, k_, truth_, b, o_);
+  ASSERT_TRUE(za.verdict());
+  EXPECT_LT(za.pixels, s.pixels);
+  EXPECT_EQ(cb.pixels, za.pixels);
+  EXPECT_EQ(cb.ncc, za.ncc);
+  EXPECT_GT(cb.ncc, 0.9);
 }
 
 // Turned 180 deg about the optical axis, the frame's pixels land on the plane at the same depth
