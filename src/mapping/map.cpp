@@ -118,9 +118,13 @@ MapUpdateResult UpdateMap(Map* map, const MapUpdateInput& in, const MappingOptio
     const cv::Mat depth = MapDepth(f, in);
     if (!depth.empty()) {
       // Cropped to the map's own pixels (Keyframe::image_origin).
+      // The box of the non-zero pixels' locations (cv::boundingRect of a point set: its mask
+      // form can cut the box short in OpenCV 4.6 when the width is not a multiple of 4).
       cv::Mat mask;
       cv::compare(depth, 0.0, mask, cv::CMP_GT);
-      const cv::Rect box = cv::boundingRect(mask);
+      std::vector<cv::Point> own;
+      cv::findNonZero(mask, own);
+      const cv::Rect box = own.empty() ? cv::Rect() : cv::boundingRect(own);
       if (!box.empty()) {
         kf.depth = depth(box).clone();
         if (!in.image.empty()) kf.image = in.image(box).clone();

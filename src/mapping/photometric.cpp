@@ -84,6 +84,7 @@ PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& fra
       const Eigen::Vector3d p = kf_from_camera * s.p;
       if (p.z() <= 0.05) continue;
       const Eigen::Vector2d uv = camera.Project(p);
+      if (!(std::abs(uv.x()) < 1e6 && std::abs(uv.y()) < 1e6)) continue;  // far off (or NaN)
       // The keyframe's images are cropped (Keyframe::image_origin).
       const int u = static_cast<int>(std::lround(uv.x())) - kf.image_origin.x;
       const int v = static_cast<int>(std::lround(uv.y())) - kf.image_origin.y;

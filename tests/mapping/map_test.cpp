@@ -162,25 +162,28 @@ TEST(UpdateMap, AKeyframeKeepsTheDepthOfItsOwnSegmentsOnly) {
   const Intrinsics k;
   FrameFeatures f = MakeFrame(RandomPoints(10, 3), k);
   f.segment_labels = cv::Mat(k.height, k.width, CV_32S, cv::Scalar(-1));
-  f.segment_labels.rowRange(0, 100).setTo(0);
+  f.segment_labels(cv::Rect(20, 0, k.width - 20, 100)).setTo(0);
   f.segment_labels.rowRange(100, 200).setTo(1);
   Map map(1);
   MapUpdateInput in = AllOf(f, k, Rigid3::Identity(), 0);
   in.points = {0, 5};  // segment 0's first point, one of segment 1's five
-  in.image = cv::Mat(k.height, k.width, CV_8U, cv::Scalar(7));
+  in.image = cv::Mat(k.height, k.width, CV_8U);
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) in.image.at<uint8_t>(v, u) = static_cast<uint8_t>(v + 3 * u);
   in.depth = cv::Mat(k.height, k.width, CV_32F, cv::Scalar(1.5));
   ASSERT_TRUE(UpdateMap(&map, in, MappingOptions{}).keyframe_added);
-  // Both images are cropped to the map's pixels: segment 0's rows 0-99.
+  // Both images are cropped to the map's pixels: segment 0's columns 20 on of rows 0-99.
   const Keyframe& kf = map.keyframes().back();
-  EXPECT_EQ(kf.image_origin, cv::Point(0, 0));
-  ASSERT_EQ(kf.depth.size(), cv::Size(k.width, 100));
+  EXPECT_EQ(kf.image_origin, cv::Point(20, 0));
+  ASSERT_EQ(kf.depth.size(), cv::Size(k.width - 20, 100));
   ASSERT_EQ(kf.image.size(), kf.depth.size());
-  EXPECT_EQ(kf.image.at<uint8_t>(50, 300), 7);
+  EXPECT_EQ(kf.image.at<uint8_t>(50, 300), in.image.at<uint8_t>(50, 320));
+  EXPECT_EQ(kf.image.at<uint8_t>(7, 0), in.image.at<uint8_t>(7, 20));
   EXPECT_NE(kf.image.data, in.image.data) << "the keyframe must own a copy";
   EXPECT_EQ(kf.depth.at<float>(50, 10), 1.5f);  // segment 0
   // Every kept pixel is segment 0's: segment 1 (not this map's) and the pixels without a
   // segment are outside the crop.
-  EXPECT_EQ(cv::countNonZero(kf.depth), 100 * k.width);
+  EXPECT_EQ(cv::countNonZero(kf.depth), 100 * (k.width - 20));
   // Three of segment 1's five points make it this map's too: rows 100-199.
   Map again(2);
   in.points = {0, 5, 6, 7};
@@ -189,7 +192,8 @@ TEST(UpdateMap, AKeyframeKeepsTheDepthOfItsOwnSegmentsOnly) {
   const Keyframe& kf2 = again.keyframes().back();
   EXPECT_EQ(kf2.image_origin, cv::Point(0, 100));
   ASSERT_EQ(kf2.depth.size(), cv::Size(k.width, 100));
-  EXPECT_EQ(kf2.depth.at<float>(50, 10), 1.5f);           // frame pixel (10, 150)
+  EXPECT_EQ(kf2.depth.at<float>(50, 10), 1.5f);  // frame pixel (10, 150)
+  EXPECT_EQ(kf2.image.at<uint8_t>(50, 10), in.image.at<uint8_t>(150, 10));
   EXPECT_EQ(cv::countNonZero(kf2.depth), 100 * k.width);  // not segment 0 (1 of 5, no plane)
   // A map with no pixel of its own in the frame keeps no image.
   Map none(4);
