@@ -7,6 +7,7 @@
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
+#include <utility>
 
 #include "core/error.h"
 
@@ -63,17 +64,24 @@ bool NeedsKeyframe(const Map& map, const Rigid3& map_from_camera,
 namespace {
 
 // in.depth on the pixels of the frame segments that are this map's (their plane is classified to
-// it, or at least half of their points are), 0 elsewhere: what the map saw of itself. Empty when
-// the frame has no segment labels of the depth's size.
-cv::Mat MapDepth(const FrameFeatures& f, const MapUpdateInput& in) {
+// it, or at least half of their points are), 0 elsewhere: what the map saw of itself, cropped to
+// the bounding box of those pixels with depth > 0 (Keyframe::image_origin). Empty when the frame
+// has no segment labels of the depth's size or the map has no such pixel.
+struct OwnDepth {
+  cv::Mat depth;  // CV_32F, the crop
+  cv::Rect box;   // the crop's place in the frame
+};
+
+OwnDepth MapDepth(const FrameFeatures& f, const MapUpdateInput& in) {
   JR_CHECK(in.depth.type() == CV_32F, "UpdateMap: depth must be CV_32F, got type ",
            in.depth.type());
   JR_CHECK(in.image.empty() || (in.image.type() == CV_8U && in.image.size() == in.depth.size()),
            "UpdateMap: the image must be CV_8U of the depth's size (got type ", in.image.type(),
            ", ", in.image.cols, "x", in.image.rows, " for depth ", in.depth.cols, "x",
            in.depth.rows, ")");
+  OwnDepth own;
   if (f.segment_labels.size() != in.depth.size() || f.segment_labels.type() != CV_32S) {
-    return cv::Mat();
+    return own;
   }
   const std::unordered_set<int> points(in.points.begin(), in.points.end());
   const std::unordered_set<int> planes(in.planes.begin(), in.planes.end());
@@ -84,19 +92,29 @@ cv::Mat MapDepth(const FrameFeatures& f, const MapUpdateInput& in) {
     for (int p : seg.points) n += points.count(p);
     mine[s] = (seg.plane >= 0 && planes.count(seg.plane)) || (n > 0 && 2 * n >= seg.points.size());
   }
-  cv::Mat out(in.depth.size(), CV_32F, cv::Scalar(0));
-  for (int v = 0; v < out.rows; ++v) {
+  // The box of the kept pixels, found in the same pass (no mask pass, no point list).
+  int u0 = in.depth.cols, v0 = in.depth.rows, u1 = -1, v1 = -1;
+  cv::Mat full(in.depth.size(), CV_32F, cv::Scalar(0));
+  for (int v = 0; v < full.rows; ++v) {
     const int* lab = f.segment_labels.ptr<int>(v);
     const float* z = in.depth.ptr<float>(v);
-    float* o = out.ptr<float>(v);
-    for (int u = 0; u < out.cols; ++u) {
+    float* o = full.ptr<float>(v);
+    for (int u = 0; u < full.cols; ++u) {
       const int s = lab[u];
-      if (s >= 0 && static_cast<size_t>(s) < mine.size() && mine[static_cast<size_t>(s)]) {
+      if (s >= 0 && static_cast<size_t>(s) < mine.size() && mine[static_cast<size_t>(s)] &&
+          z[u] > 0.0f) {  // false for NaN too
         o[u] = z[u];
+        u0 = std::min(u0, u);
+        u1 = std::max(u1, u);
+        v0 = std::min(v0, v);
+        v1 = v;
       }
     }
   }
-  return out;
+  if (u1 < 0) return own;
+  own.box = cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
+  own.depth = full(own.box).clone();
+  return own;
 }
 
 }  // namespace
@@ -115,24 +133,12 @@ MapUpdateResult UpdateMap(Map* map, const MapUpdateInput& in, const MappingOptio
   kf.timestamp = in.timestamp;
   kf.map_from_camera = T;
   if (!in.depth.empty()) {
-    const cv::Mat depth = MapDepth(f, in);
-    if (!depth.empty()) {
-      // Cropped to the map's own pixels (Keyframe::image_origin).
-      // The box of the non-zero pixels' locations (cv::boundingRect of a point set: its mask
-      // form can cut the box short in OpenCV 4.6 when the width is not a multiple of 4).
-      cv::Mat mask;
-      cv::compare(depth, 0.0, mask, cv::CMP_GT);
-      std::vector<cv::Point> own;
-      cv::findNonZero(mask, own);
-      const cv::Rect box = own.empty() ? cv::Rect() : cv::boundingRect(own);
-      if (!box.empty()) {
-        kf.depth = depth(box).clone();
-        if (!in.image.empty()) kf.image = in.image(box).clone();
-        kf.image_origin = box.tl();
-      }
+    OwnDepth own = MapDepth(f, in);
+    if (!own.depth.empty()) {
+      kf.depth = std::move(own.depth);
+      if (!in.image.empty()) kf.image = in.image(own.box).clone();
+      kf.image_origin = own.box.tl();
     }
-  } else {
-    kf.image = in.image.clone();
   }
 
   std::unordered_map<int, LandmarkId> point_match, plane_match;

@@ -138,8 +138,8 @@ struct MapUpdateInput {
   std::vector<MeasurementLandmark> point_matches;
   std::vector<MeasurementLandmark> plane_matches;
   bool force_keyframe = false;  // map initialisation
-  cv::Mat image, depth;         // copied into the keyframe (Keyframe::image; depth on this map's
-                                // segments only) when given
+  cv::Mat image, depth;         // copied into the keyframe, cropped (Keyframe::image; depth on
+                                // this map's segments only) when depth is given; image alone: none
 };
 
 struct MapUpdateResult {

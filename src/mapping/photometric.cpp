@@ -95,15 +95,21 @@ PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& fra
       ++n;
       sa += a, sb += b, saa += a * a, sbb += b * b, sab += a * b;
     }
-    if (n < options.min_pixels || n <= best.pixels) continue;
-    best.pixels = n;
-    best.keyframe = kf.id;
+    if (n < options.min_pixels) continue;
+    PhotometricScore score;
+    score.pixels = n;
+    score.keyframe = kf.id;
     const double va = saa - sa * sa / n, vb = sbb - sb * sb / n;
-    best.ncc = va > 0 && vb > 0 ? (sab - sa * sb / n) / std::sqrt(va * vb) : 0.0;
-    best.frame_contrast = std::sqrt(std::max(0.0, va) / n);
-    best.keyframe_contrast = std::sqrt(std::max(0.0, vb) / n);
-    best.frame_textured = best.frame_contrast >= options.min_contrast;
-    best.keyframe_textured = best.keyframe_contrast >= options.min_contrast;
+    score.ncc = va > 0 && vb > 0 ? (sab - sa * sb / n) / std::sqrt(va * vb) : 0.0;
+    score.frame_contrast = std::sqrt(std::max(0.0, va) / n);
+    score.keyframe_contrast = std::sqrt(std::max(0.0, vb) / n);
+    score.frame_textured = score.frame_contrast >= options.min_contrast;
+    score.keyframe_textured = score.keyframe_contrast >= options.min_contrast;
+    // A keyframe that sees a textured part of the frame's pixels decides before one that sees
+    // more of them, all without texture (that one gives no verdict); then the most pixels.
+    const bool better = best.keyframe < 0 || (score.frame_textured && !best.frame_textured) ||
+                        (score.frame_textured == best.frame_textured && n > best.pixels);
+    if (better) best = score;
   }
   return best;
 }

@@ -32,7 +32,7 @@ cv::Mat PhotometricImage(const cv::Mat& bgr_or_gray, const PhotometricOptions& o
 struct PhotometricScore {
   int pixels = 0;            // co-visible pixels in the keyframe that decided
   double ncc = 0.0;          // their normalised cross correlation, [-1, 1]; 0 if none decided
-  KeyframeId keyframe = -1;  // the keyframe with the most co-visible pixels, if >= min_pixels
+  KeyframeId keyframe = -1;  // the keyframe that decided (ScorePhotometric), -1 if none
   // The standard deviation of each side's intensities over those pixels (grey levels), and
   // whether it reaches PhotometricOptions::min_contrast.
   double frame_contrast = 0.0, keyframe_contrast = 0.0;
@@ -48,9 +48,11 @@ struct PhotometricScore {
 
 // The pixels of `frame_labels` (CV_32S) equal to one of `segments`, with positive depth in
 // `frame_depth` (CV_32F, metres), mapped by map_from_camera into every keyframe of `map` holding
-// an image and a depth (Keyframe::image, Keyframe::depth); the keyframe with the most co-visible
-// pixels (projected inside it, its depth within max_depth_diff_m) decides, if it has min_pixels;
-// it gives a verdict if the frame's side has min_contrast.
+// an image and a depth (Keyframe::image, Keyframe::depth). Among the keyframes with min_pixels
+// co-visible pixels (projected inside it, its depth within max_depth_diff_m), the one with the
+// most decides, but one whose co-visible pixels have min_contrast on the frame's side comes before
+// those without (which give no verdict): a keyframe that saw a plain part of the frame's surface
+// hides no textured one.
 // `frame_image` is PhotometricImage of the frame.
 PhotometricScore ScorePhotometric(const cv::Mat& frame_image, const cv::Mat& frame_depth,
                                   const cv::Mat& frame_labels, const std::vector<int>& segments,

@@ -117,15 +117,16 @@ struct RegistrationConfig {
   // mapping/photometric.h): object maps' keyframes keep the frame's smoothed grey image and depth,
   // and each hypothesis's pose carries the pixels of the segments of the frame planes associated
   // with the map's planes under it (MatchPlanes with the RANSAC plane thresholds) into the
-  // keyframe that sees most of them. With a verdict (photometric.min_pixels co-visible pixels): a
-  // triplet's pose with an NCC of at least photometric_min_ncc counts with photometric_min_inliers
-  // (>= 3) point and plane inliers, below min_object_inliers and the RANSAC inlier ratio (after a
-  // turn the right pose has few SIFT inliers: a face seen 50 deg off matches badly); a pair's pose
-  // (weaker: one point fixes its slide) with min_object_inliers, the check standing in for
-  // plane_pair_extra_inliers only. Such poses win over every pose without; a pose below the NCC
-  // is rejected whatever its inliers (a box's symmetric wrong poses). Without a verdict (too few
-  // co-visible pixels, or too little texture: photometric.min_contrast) the inlier bars decide as
-  // without the check. On by default since session 25 (docs/pipeline.md, step 3).
+  // keyframe that decides (ScorePhotometric). With a verdict (photometric.min_pixels co-visible
+  // pixels): a triplet's pose with an NCC of at least photometric_min_ncc counts with
+  // photometric_min_inliers (>= 3) point and plane inliers, below min_object_inliers and the
+  // RANSAC inlier ratio (after a turn the right pose has few SIFT inliers: a face seen 50 deg off
+  // matches badly); a pair's pose (weaker: one point fixes its slide) with min_object_inliers, the
+  // check standing in for plane_pair_extra_inliers only. Such poses win over every pose without;
+  // a pose below the NCC is rejected whatever its inliers (a box's symmetric wrong poses). Without
+  // a verdict (too few co-visible pixels, or too little texture: photometric.min_contrast) the
+  // inlier bars decide as without the check. On by default since session 25 (docs/pipeline.md,
+  // step 3).
   bool photometric_verification = true;
   double photometric_min_ncc = 0.6;  // (-1, 1]
   int photometric_min_inliers = 5;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <opencv2/core.hpp>
 
 #include "core/error.h"
@@ -207,6 +208,24 @@ TEST(UpdateMap, AKeyframeKeepsTheDepthOfItsOwnSegmentsOnly) {
   ASSERT_TRUE(UpdateMap(&bare, plain, MappingOptions{}).keyframe_added);
   EXPECT_TRUE(bare.keyframes().back().image.empty());
   EXPECT_TRUE(bare.keyframes().back().depth.empty());
+  // An image without a depth is not kept (ScorePhotometric needs both).
+  Map image_only(5);
+  plain.image = in.image;
+  ASSERT_TRUE(UpdateMap(&image_only, plain, MappingOptions{}).keyframe_added);
+  EXPECT_TRUE(image_only.keyframes().back().image.empty());
+  // Pixels of the map's segments without a valid depth (0, NaN, negative) are outside the crop:
+  // segment 0's first 30 columns and its last row have none.
+  Map holes(6);
+  in.points = {0, 5};
+  in.planes = {0};  // segment 0 is this map's by its plane again
+  in.depth(cv::Rect(20, 0, 10, 100)).setTo(std::numeric_limits<float>::quiet_NaN());
+  in.depth(cv::Rect(30, 0, 10, 100)).setTo(-1.0);
+  in.depth(cv::Rect(40, 99, k.width - 40, 1)).setTo(0.0);
+  ASSERT_TRUE(UpdateMap(&holes, in, MappingOptions{}).keyframe_added);
+  const Keyframe& kf3 = holes.keyframes().back();
+  EXPECT_EQ(kf3.image_origin, cv::Point(40, 0));
+  ASSERT_EQ(kf3.depth.size(), cv::Size(k.width - 40, 99));
+  EXPECT_EQ(kf3.image.at<uint8_t>(0, 0), in.image.at<uint8_t>(0, 40));
 }
 
 TEST(LandmarkSetOf, LastNKeyframesAndAll) {

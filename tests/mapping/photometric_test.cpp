@@ -224,6 +224,53 @@ TEST_F(Photometric, AFaceWithoutTextureGivesNoVerdictAndCannotPassAPose) {
   EXPECT_FALSE(textured.Agrees(textured.ncc + 0.01));
 }
 
+// A keyframe that saw a plain part of the frame's surface does not hide one that saw a textured
+// part. The frame sees the plane with its texture faded to 3 grey levels left of texture column
+// 80 and whole right of it. Keyframe "plain" keeps keyframe 0's depth on its columns 0-59 only
+// (about texture columns 0-66: the frame's faint part), keyframe "textured" on columns 100-159
+// of rows 0-25 only: fewer co-visible pixels, all on the frame's textured part.
+TEST_F(Photometric, AKeyframeOnAPlainPartDoesNotHideATexturedOne) {
+  cv::Mat half;
+  texture_.convertTo(half, CV_8U, 3.0 / 255.0, 126.0);
+  texture_.colRange(80, texture_.cols).copyTo(half.colRange(80, half.cols));
+  cv::Mat image, depth;
+  Render(half, k_, truth_, &image, &depth);
+  const cv::Mat frame = PhotometricImage(image, o_);
+  Keyframe plain = map_.keyframes()[0], textured = map_.keyframes()[0];
+  plain.id = 0;
+  textured.id = 1;
+  plain.depth = cv::Mat(plain.depth.size(), CV_32F, cv::Scalar(0));
+  map_.keyframes()[0].depth.colRange(0, 60).copyTo(plain.depth.colRange(0, 60));
+  textured.depth = cv::Mat(textured.depth.size(), CV_32F, cv::Scalar(0));
+  const cv::Rect top_right(100, 0, 60, 26);
+  map_.keyframes()[0].depth(top_right).copyTo(textured.depth(top_right));
+  // Each alone: the plain one has more pixels and no verdict; the textured one agrees.
+  Map p{7}, t{8}, both{9};
+  p.mutable_keyframes().push_back(plain);
+  t.mutable_keyframes().push_back(textured);
+  const PhotometricScore sp = ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, p, o_);
+  const PhotometricScore st = ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, t, o_);
+  ASSERT_EQ(sp.keyframe, 0);
+  ASSERT_EQ(st.keyframe, 1);
+  ASSERT_GT(sp.pixels, st.pixels);
+  ASSERT_FALSE(sp.verdict());
+  ASSERT_TRUE(st.Agrees(0.9));
+  // Together, in either order, the textured one decides.
+  both.mutable_keyframes() = {plain, textured};
+  const PhotometricScore ab = ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, both, o_);
+  both.mutable_keyframes() = {textured, plain};
+  const PhotometricScore ba = ScorePhotometric(frame, depth, labels_, {0}, k_, truth_, both, o_);
+  for (const PhotometricScore& s : {ab, ba}) {
+    EXPECT_EQ(s.keyframe, 1);
+    EXPECT_EQ(s.pixels, st.pixels);
+    EXPECT_EQ(s.ncc, st.ncc);
+    EXPECT_TRUE(s.Agrees(0.9));
+  }
+  // Both sides textured everywhere: the most pixels decides, as before.
+  const PhotometricScore whole = Score(truth_);
+  EXPECT_EQ(whole.keyframe, 0);
+}
+
 TEST_F(Photometric, BadInputIsAClearError) {
   EXPECT_THROW(ScorePhotometric(image_, cv::Mat(depth_.size(), CV_16U, cv::Scalar(0)), labels_, {0},
                                 k_, truth_, map_, o_),

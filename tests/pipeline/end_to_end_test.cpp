@@ -31,6 +31,11 @@ using test::CsvRows;
 using test::Eval;
 using test::RunOn;
 
+// The photometric check off (on by default, registration.photometric_verification): the runs
+// that measure one relocalisation mechanism of the inlier bars (plane pairs, all views, the
+// recent-static rule, descriptor distance), which the check would otherwise decide first.
+const char kInlierBarsOnly[] = "registration.photometric_verification=false";
+
 // seed < 0: the scene's own noise and texture seed.
 void Render(const std::string& scene, int frames, const fs::path& out, int seed = -1) {
   std::string log;
@@ -287,7 +292,7 @@ TEST(EndToEndScene1, ARelocalisedObjectTakesBackWhatTheStaticMapTookWhileItWasLo
   std::vector<std::string> fast = FastPresetSets();
   fast.push_back("registration.plane_verification_views=false");
   fast.push_back("registration.plane_pair_hypotheses=false");
-  fast.push_back("registration.photometric_verification=false");
+  fast.push_back(kInlierBarsOnly);
   std::vector<std::string> keep = fast;
   keep.push_back("detection.reclaim_on_relocalisation=false");
   const RunSummary with = RunOn(tmp / "seq", tmp / "reclaim", fast);
@@ -403,15 +408,13 @@ TEST_F(EndToEndScene1Turns, PlaneHypothesesFindTheBoxWithinTwoFramesOfItsFiftyDe
 // verifies with one inlier too few, and the box is found at 47 with the rule and not at all
 // without it. (With every view's descriptor it verifies at 45 with 9.)
 TEST_F(EndToEndScene1Turns, PlaneHypothesesAlsoUseTheFacesTheStaticMapTookWhileTheBoxWasLost) {
-  const RunSummary with = RunOn(Dir() / "seq", Dir() / "seed0",
-                                {"registration.plane_verification_views=false",
-                                 "registration.photometric_verification=false"},
-                                0);
-  RunOn(
-      Dir() / "seq", Dir() / "old_static",
-      {"registration.plane_verification_views=false", "registration.photometric_verification=false",
-       "registration.plane_hypotheses_on_recent_static=false"},
-      0);
+  const RunSummary with =
+      RunOn(Dir() / "seq", Dir() / "seed0",
+            {"registration.plane_verification_views=false", kInlierBarsOnly}, 0);
+  RunOn(Dir() / "seq", Dir() / "old_static",
+        {"registration.plane_verification_views=false", kInlierBarsOnly,
+         "registration.plane_hypotheses_on_recent_static=false"},
+        0);
   EXPECT_TRUE(HasEvent(with, "(plane hypotheses)"));
   Eval(Dir() / "seed0", Dir() / "seq");
   Eval(Dir() / "old_static", Dir() / "seq");
@@ -428,11 +431,9 @@ TEST_F(EndToEndScene1Turns, PlaneHypothesesAlsoUseTheFacesTheStaticMapTookWhileT
 // verifies with 9 inliers (7 with the creating descriptors only, one short), so the box is found
 // in the turn's own frame instead of at 47.
 TEST_F(EndToEndScene1Turns, EveryViewOfALandmarkVerifiesTheBoxInTheTurnsOwnFrame) {
-  RunOn(Dir() / "seq", Dir() / "views", {"registration.photometric_verification=false"}, 0);
+  RunOn(Dir() / "seq", Dir() / "views", {kInlierBarsOnly}, 0);
   RunOn(Dir() / "seq", Dir() / "creating",
-        {"registration.plane_verification_views=false",
-         "registration.photometric_verification=false"},
-        0);
+        {"registration.plane_verification_views=false", kInlierBarsOnly}, 0);
   Eval(Dir() / "views", Dir() / "seq");
   Eval(Dir() / "creating", Dir() / "seq");
   const auto a = ObjectErrors(Dir() / "views", 1), b = ObjectErrors(Dir() / "creating", 1);
@@ -451,8 +452,7 @@ TEST_F(EndToEndScene1Turns, EveryViewOfALandmarkVerifiesTheBoxInTheTurnsOwnFrame
 TEST_F(EndToEndScene1Turns, PlanePairsFindTheBoxAfterTheTurnWithTheFastPreset) {
   const std::vector<std::string> fast = FastPresetSets();
   std::vector<std::string> pairs = fast, triplets = fast;
-  for (auto* sets : {&pairs, &triplets})
-    sets->push_back("registration.photometric_verification=false");
+  for (auto* sets : {&pairs, &triplets}) sets->push_back(kInlierBarsOnly);
   pairs.push_back("registration.plane_pair_hypotheses=true");
   triplets.push_back("registration.plane_pair_hypotheses=false");
   RunOn(Dir() / "seq", Dir() / "fast_pairs", pairs);
@@ -479,7 +479,7 @@ TEST_F(EndToEndScene1Turns, PhotometricVerificationFindsTheBoxAfterTheTurnOnAnot
   test::TempDir tmp;
   Render("paper_scene1_desk_discrete", 50, tmp / "seq", 7);
   RunOn(tmp / "seq", tmp / "photometric", {}, 0);  // the default
-  RunOn(tmp / "seq", tmp / "bars", {"registration.photometric_verification=false"}, 0);
+  RunOn(tmp / "seq", tmp / "bars", {kInlierBarsOnly}, 0);
   Eval(tmp / "photometric", tmp / "seq");
   Eval(tmp / "bars", tmp / "seq");
   const auto a = ObjectErrors(tmp / "photometric", 1), b = ObjectErrors(tmp / "bars", 1);
@@ -523,7 +523,7 @@ TEST_F(EndToEndScene1Turns, AFaceWhosePlaneTheBoxClaimedGoesToTheBoxWhole) {
 TEST_F(EndToEndScene1Turns, DescriptorDistanceDecidesBetweenSymmetricPlaneHypotheses) {
   const std::vector<std::string> old = {"detection.whole_claimed_planes=false",
                                         "registration.plane_verification_views=false",
-                                        "registration.photometric_verification=false"};
+                                        kInlierBarsOnly};
   std::vector<std::string> most = old;
   most.push_back("registration.plane_hypothesis_min_lead=0");
   RunOn(Dir() / "seq", Dir() / "lead", old, 1);
