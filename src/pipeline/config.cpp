@@ -252,6 +252,7 @@ void Describe(RegistrationConfig& o, V& v) {
   v("plane_pair_poses", o.plane_pair_poses);
   v("plane_pair_extra_inliers", o.plane_pair_extra_inliers);
   v("photometric_verification", o.photometric_verification);
+  v("photometric_frame_poses", o.photometric_frame_poses);
   v("photometric_min_ncc", o.photometric_min_ncc);
   v("photometric_min_inliers", o.photometric_min_inliers);
   v("photometric", o.photometric);

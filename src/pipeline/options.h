@@ -128,6 +128,12 @@ struct RegistrationConfig {
   // inlier bars decide as without the check. On by default since session 25 (docs/pipeline.md,
   // step 3).
   bool photometric_verification = true;
+  // With photometric_verification: an object map's frame-based pose with fewer than
+  // min_object_inliers inliers (but at least photometric_min_inliers, and the frame-based RANSAC's
+  // own object_frame.ransac.min_inliers) counts when the check agrees (NCC >= photometric_min_ncc)
+  // on the frame segments of its inliers, if the fused and plane-hypothesis registrations failed
+  // (a turning curved object: docs/pipeline.md, step 3).
+  bool photometric_frame_poses = true;
   double photometric_min_ncc = 0.6;  // (-1, 1]
   int photometric_min_inliers = 5;
   PhotometricOptions photometric;

@@ -486,7 +486,8 @@ struct ObjectRegistration {
   std::vector<int> matched_segments;
   int num_inliers = 0;
   bool by_segments = false;
-  bool by_planes = false;  // relocalised under a plane-triplet hypothesis
+  bool by_planes = false;       // relocalised under a plane-triplet hypothesis
+  bool by_photometric = false;  // a frame-based pose below min_object_inliers the check passed
 };
 
 ObjectRegistration FuseObjectRegistrations(const RegistrationResult& frame_reg,
@@ -1235,19 +1236,55 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         }
       }
     }
+    std::string rescue_log;
+    if (!oregs[k].success && o.registration.photometric_frame_poses && !photo_image.empty() &&
+        freg.reg.success && freg.reg.num_inliers >= o.registration.photometric_min_inliers &&
+        freg.reg.num_inliers < o.min_object_inliers) {
+      // A frame-based pose just below min_object_inliers (a curved object turning shows few
+      // SIFT points it knows; a cylinder gives no plane hypotheses) counts when the photometric
+      // check agrees on its inliers' segments.
+      std::vector<int> segments;
+      auto add = [&](int sg) {
+        if (sg >= 0 && std::find(segments.begin(), segments.end(), sg) == segments.end()) {
+          segments.push_back(sg);
+        }
+      };
+      for (const MeasurementLandmark& m : freg.reg.point_inliers) {
+        add(f.points[static_cast<size_t>(m.measurement)].segment);
+      }
+      for (const MeasurementLandmark& m : freg.reg.plane_inliers) {
+        add(f.planes[static_cast<size_t>(m.measurement)].segment);
+      }
+      const PhotometricScore ps =
+          ScorePhotometric(photo_image, depth, f.segment_labels, segments, I.cam,
+                           freg.reg.map_from_camera, maps_[k], o.registration.photometric);
+      const bool agrees = ps.Agrees(o.registration.photometric_min_ncc);
+      if (agrees) {
+        oregs[k] = FuseObjectRegistrations(freg.reg, SegmentRegistrationResult{}, o.registration,
+                                           freg.reg.num_inliers);
+        oregs[k].by_photometric = oregs[k].success;
+      }
+      rescue_log = ", photometric check of the frame-based pose " +
+                   (ps.keyframe >= 0
+                        ? "NCC " + std::to_string(ps.ncc) + " over " + std::to_string(ps.pixels) +
+                              " pixels" + (ps.verdict() ? std::string() : " (no verdict)")
+                        : std::string("no co-visible keyframe")) +
+                   (agrees ? ": counts" : "");
+    }
     LogDebug("frame ", frame, " object map ", k, ": frame-based ",
              freg.reg.success ? "ok" : freg.reg.reason, " (", freg.reg.num_matched, " matched, ",
              freg.reg.num_inliers, " inliers), segment-based ",
              seg.registration.success ? "ok" : seg.registration.reason, " (",
              seg.registration.num_matched, " matched, ", seg.registration.num_inliers, " inliers, ",
              seg.attempts.size(), " attempts, ", seg.matched_segments.size(),
-             " matched segments), landmarks ", all.points.size());
+             " matched segments), landmarks ", all.points.size(), rescue_log);
     if (oregs[k].success && (!tr.tracked_last || oregs[k].by_planes)) {
       out.events.push_back("object map " + std::to_string(k) + " relocalised at frame " +
                            std::to_string(frame) +
-                           (oregs[k].by_planes     ? " (plane hypotheses)"
-                            : oregs[k].by_segments ? " (segment-based)"
-                                                   : " (frame-based)"));
+                           (oregs[k].by_planes        ? " (plane hypotheses)"
+                            : oregs[k].by_segments    ? " (segment-based)"
+                            : oregs[k].by_photometric ? " (frame-based, photometric)"
+                                                      : " (frame-based)"));
     }
   }
   ms["object_registration"] = t_obj.ElapsedMs();

@@ -325,6 +325,17 @@ std::map<int, std::pair<double, double>> ObjectErrors(const fs::path& run, int g
   return out;
 }
 
+// The entry of metrics.json's "objects" named `name`; a failure, and an entry with null map_id and
+// f1, if there is none.
+const Json& ObjectNamed(const Json& metrics, const std::string& name) {
+  static const Json none = Json::object({{"map_id", nullptr}, {"f1", nullptr}});
+  for (const Json& o : metrics["objects"]) {
+    if (o["name"] == name) return o;
+  }
+  ADD_FAILURE() << "no " << name << " in " << metrics.dump();
+  return none;
+}
+
 // Column `column` (0-based) of FILE's first row whose first column is `frame` and, with
 // map >= 0, whose second is `map` (metrics.classification.csv, map_stats.csv).
 double CsvValue(const fs::path& file, int frame, int map, int column) {
@@ -618,13 +629,7 @@ TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContami
   const Json a = LoadJsonFile(Dir() / "default" / "metrics.json");
   const Json b = Eval(Dir() / "inliers", Dir() / "seq");
   const Json c = Eval(Dir() / "planes_only", Dir() / "seq");
-  auto crate = [](const Json& m) -> const Json& {
-    for (const Json& o : m["objects"]) {
-      if (o["name"] == "crate") return o;
-    }
-    ADD_FAILURE() << "no crate in " << m.dump();
-    return m;
-  };
+  auto crate = [](const Json& m) -> const Json& { return ObjectNamed(m, "crate"); };
   auto contamination = [](const Json& m, int map_id) {
     for (const Json& map : m["maps"]) {
       if (map["map_id"].get<int>() == map_id && !map["contamination"].is_null())
@@ -643,6 +648,30 @@ TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContami
   EXPECT_LE(contamination(a, ca["map_id"].get<int>()),
             contamination(b, cb["map_id"].get<int>()) + 0.005);
   EXPECT_LE(contamination(a, ca["map_id"].get<int>()), 0.02);  // measured 0.0%
+}
+
+// two_objects_simultaneous rendered with noise and texture seed 12, fast preset, run seed 0 (the
+// acceptance runs' seed): the can turns and shows its map few SIFT points it knows; its
+// frame-based poses fall to 5-7 inliers, below min_object_inliers, and a cylinder gives no plane
+// hypotheses. With registration.photometric_frame_poses the photometric check passes those poses
+// (they line the can's texture up with its keyframes), and one map tracks the can to the end;
+// without, the map is lost and the can starts new maps. Measured: can F1 0.989 with 3 maps in the
+// run, 0.695 with 7.
+TEST(EndToEndTwoObjectsRender12, PhotometricallyVerifiedFramePosesKeepTheTurningCanInOneMap) {
+  test::TempDir tmp;
+  Render("two_objects_simultaneous", 90, tmp / "seq", 12);
+  std::vector<std::string> off = FastPresetSets();
+  off.push_back("registration.photometric_frame_poses=false");
+  const RunSummary with = RunOn(tmp / "seq", tmp / "with", FastPresetSets(), 0);
+  const RunSummary without = RunOn(tmp / "seq", tmp / "without", off, 0);
+  const Json a = Eval(tmp / "with", tmp / "seq"), b = Eval(tmp / "without", tmp / "seq");
+  auto can = [](const Json& m) -> const Json& { return ObjectNamed(m, "can"); };
+  ASSERT_FALSE(can(a)["map_id"].is_null());
+  ASSERT_FALSE(can(b)["map_id"].is_null());
+  EXPECT_GT(can(a)["f1"].get<double>(), 0.95);
+  EXPECT_GT(can(a)["f1"].get<double>(), can(b)["f1"].get<double>() + 0.2);
+  EXPECT_EQ(with.maps, 3) << "the static map, the crate's and the can's";
+  EXPECT_GT(without.maps, with.maps);
 }
 
 // object_dominant_view: a big box fills much of the view and starts to move at frame 15; at
