@@ -122,6 +122,15 @@ ViewDescriptors KeyframeViews(const Map& source, const LandmarkSet& map) {
   return views;
 }
 
+// A photometric score for the debug log: "NCC n over p pixels, contrast f / k", "(no verdict)"
+// when it gave none, "no co-visible keyframe" when no keyframe saw the pixels.
+std::string DescribePhotometric(const PhotometricScore& ps) {
+  if (ps.keyframe < 0) return "no co-visible keyframe";
+  return "NCC " + std::to_string(ps.ncc) + " over " + std::to_string(ps.pixels) +
+         " pixels, contrast " + std::to_string(ps.frame_contrast) + " / " +
+         std::to_string(ps.keyframe_contrast) + (ps.verdict() ? "" : " (no verdict)");
+}
+
 // Relocalisation of an object map under plane-triplet hypotheses (RegistrationConfig::
 // plane_relocalisation): frame planes not in `static_planes` (the caller's choice of the static
 // registration's plane inliers), matched to the map's plane landmarks; each hypothesis verified by
@@ -229,13 +238,7 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
     }
     LogDebug("  ", what, " (cost ", cost, "): ", r.success ? "ok" : r.reason, " (", r.num_matched,
              " matched, ", r.num_inliers, " inliers, median descriptor distance ", median,
-             ps.keyframe >= 0 ? ", photometric NCC " + std::to_string(ps.ncc) + " over " +
-                                    std::to_string(ps.pixels) + " pixels, contrast " +
-                                    std::to_string(ps.frame_contrast) + " / " +
-                                    std::to_string(ps.keyframe_contrast) +
-                                    (ps.verdict() ? std::string() : " (no verdict)")
-                              : std::string(),
-             ")");
+             ps.keyframe >= 0 ? ", photometric " + DescribePhotometric(ps) : std::string(), ")");
     if (r.success) verified.push_back({std::move(r), median, photo_ok, ps.ncc});
   };
   for (size_t h = 0; h < hyps.size(); ++h) {
@@ -1238,11 +1241,10 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     }
     std::string rescue_log;
     if (!oregs[k].success && o.registration.photometric_frame_poses && !photo_image.empty() &&
-        freg.reg.success && freg.reg.num_inliers >= o.registration.photometric_min_inliers &&
-        freg.reg.num_inliers < o.min_object_inliers) {
-      // A frame-based pose just below min_object_inliers (a curved object turning shows few
-      // SIFT points it knows; a cylinder gives no plane hypotheses) counts when the photometric
-      // check agrees on its inliers' segments.
+        freg.reg.success && freg.reg.num_inliers >= o.registration.photometric_min_inliers) {
+      // A frame-based pose just below min_object_inliers (below it, as the fusion above failed:
+      // a curved object turning shows few SIFT points it knows; a cylinder gives no plane
+      // hypotheses) counts when the photometric check agrees on its inliers' segments.
       std::vector<int> segments;
       auto add = [&](int sg) {
         if (sg >= 0 && std::find(segments.begin(), segments.end(), sg) == segments.end()) {
@@ -1264,11 +1266,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
                                            freg.reg.num_inliers);
         oregs[k].by_photometric = oregs[k].success;
       }
-      rescue_log = ", photometric check of the frame-based pose " +
-                   (ps.keyframe >= 0
-                        ? "NCC " + std::to_string(ps.ncc) + " over " + std::to_string(ps.pixels) +
-                              " pixels" + (ps.verdict() ? std::string() : " (no verdict)")
-                        : std::string("no co-visible keyframe")) +
+      rescue_log = ", photometric check of the frame-based pose " + DescribePhotometric(ps) +
                    (agrees ? ": counts" : "");
     }
     LogDebug("frame ", frame, " object map ", k, ": frame-based ",
