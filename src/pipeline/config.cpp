@@ -294,7 +294,11 @@ void Describe(DetectionOptions& o, V& v) {
   v("max_adjacent_size_ratio", o.max_adjacent_size_ratio);
   v("vacated_check_min_shift_m", o.vacated_check_min_shift_m);
   v("max_still_occupied", o.max_still_occupied);
+  v("texture_twins", o.texture_twins);
+  v("texture_twin_radius_px", o.texture_twin_radius_px);
+  v("texture_twin_distance_factor", o.texture_twin_distance_factor);
   v("weak_candidate_outliers", o.weak_candidate_outliers);
+  v("hold_back_frames", o.hold_back_frames);
   v("move_static_landmarks", o.move_static_landmarks);
   v("segment_removal_fraction", o.segment_removal_fraction);
   v("min_plane_evidence", o.min_plane_evidence);

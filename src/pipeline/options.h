@@ -201,16 +201,36 @@ struct DetectionOptions {
   // rejected (consistent wrong matches, not motion).
   double vacated_check_min_shift_m = 0.05;  // m, > 0
   double max_still_occupied = 0.6;          // [0, 1]
+  // ... unless fewer than half of the occupied old places show a twin of their landmark: a frame
+  // keypoint within texture_twin_radius_px whose descriptor is within texture_twin_distance_factor
+  // times the outlier match's own distance of the landmark's (a repeated texture repeats there;
+  // a box that slid along its own face shows another part of its texture: scene 1, render seed
+  // 11, fast preset, frame 15).
+  bool texture_twins = true;
+  double texture_twin_radius_px = 4.0;         // px, > 0
+  double texture_twin_distance_factor = 1.25;  // > 0
   // A group of moving candidates (one motion) that fewer than weak_candidate_outliers outliers
-  // support, none of whose old places show it left them (fewer than 3 checked, or more than
-  // max_still_occupied still occupied), starts a map only if one of those outliers' static
+  // support, none of whose old places show it left them (fewer than 3 checked, more than
+  // max_still_occupied still occupied, or a median shift within vacated_check_min_shift_m, too
+  // small for a vacated place to be evidence), starts a map only if one of those outliers' static
   // landmarks was also a moving outlier of a candidate in the previous frame (a frame that did
   // not reach detection breaks the chain); it may still join a tracked map by its motion. One
   // frame of noise gave such a group (static_only with the fast preset, render seed 7: 3 of 3
   // outliers, a 2 cm shift, all 3 old places still occupied); the weak candidates of real movers
   // in the shipped scenes showed vacated places (scene 1's box at frame 15: 3-4 outliers, at most
   // half of their old places occupied). 0 turns it off.
-  int weak_candidate_outliers = 5;       // >= 0
+  int weak_candidate_outliers = 5;  // >= 0
+  // A segment that looks moving (its matched static landmarks mostly outliers, by the ratios
+  // above) but starts no map in this frame (its outliers share no motion, a weak group waits for
+  // a second frame, or evidence_frames are not complete) adds nothing to the static map in this
+  // frame: its points and plane neither observe nor create static landmarks, so a mover whose
+  // first frame gave too little evidence still matches its old landmarks in the next (scene 1
+  // rendered with seed 11: 3 of the box's 21 points matched at frame 15; latency 20 -> 2). For
+  // at most this many frames in a row (a segment whose matched landmarks were held back that
+  // often goes to the static map in this frame): a static patch with a few biased landmarks must
+  // not stay unrefreshed until its outliers happen to agree (static_only, render seed 12, fast
+  // preset: with no limit, a map at frame 29). 0 turns it off.
+  int hold_back_frames = 1;              // >= 0
   double max_adjacent_size_ratio = 1.0;  // neighbour pixels / object pixels so far, > 0
   // Beyond the paper (a): static landmarks the new object's measurements matched, and static
   // keyframe segments mostly made of them, leave the static map; so do the static plane

@@ -122,6 +122,22 @@ ViewDescriptors KeyframeViews(const Map& source, const LandmarkSet& map) {
   return views;
 }
 
+// Whether frame `f` has a keypoint within detection.texture_twin_radius_px of `uv` whose
+// descriptor is at most texture_twin_distance_factor times the distance of match `m` (a frame
+// point to a landmark, row m.train of `landmark_descriptors`) from that landmark's descriptor.
+bool HasTextureTwin(const FrameFeatures& f, const Eigen::Vector2d& uv,
+                    const cv::Mat& landmark_descriptors, const DescriptorMatch& m,
+                    const DetectionOptions& d) {
+  const cv::Mat lm = landmark_descriptors.row(m.train);
+  const double r2 = d.texture_twin_radius_px * d.texture_twin_radius_px;
+  const double bound = d.texture_twin_distance_factor * m.distance;
+  for (size_t k = 0; k < f.points.size(); ++k) {
+    if (static_cast<int>(k) == m.query || (f.points[k].uv - uv).squaredNorm() > r2) continue;
+    if (cv::norm(f.descriptors.row(static_cast<int>(k)), lm, cv::NORM_L2) <= bound) return true;
+  }
+  return false;
+}
+
 // A photometric score for the debug log: "NCC n over p pixels, contrast f / k", "(no verdict)"
 // when it gave none, "no co-visible keyframe" when no keyframe saw the pixels.
 std::string DescribePhotometric(const PhotometricScore& ps) {
@@ -856,6 +872,10 @@ struct Pipeline::Impl {
   // (detection.weak_candidate_outliers); taken by the next frame, so empty unless detection
   // ran in the frame just before.
   std::unordered_set<LandmarkId> last_candidate_landmarks;
+  // The matched static landmarks of the segments held back from the static map in the last
+  // frame, with the frames in a row they were held back (detection.hold_back_frames); taken by
+  // the next frame like the above.
+  std::unordered_map<LandmarkId, int> last_held_landmarks;
   bool initialised = false;
   // Frame-based registration's descriptor indices, reused while a map's local landmark set is
   // unchanged (most frames: keyframes are added only after enough motion). 4 entries: the static
@@ -939,6 +959,7 @@ FrameOutput Pipeline::SkipFrame(int frame, double timestamp, const std::string& 
   for (const Map& m : maps_) out.stats[m.id()] = Stats(m);
   for (MapTrack& t : impl_->tracks) t.Lost();
   impl_->last_candidate_landmarks.clear();  // not the previous frame's any more
+  impl_->last_held_landmarks.clear();       // likewise
   impl_->evidence = 0;                      // nor frames in a row
   for (const std::string& s : StageNames()) out.timings_ms.emplace_back(s, 0.0);
   return out;
@@ -961,6 +982,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   // runs, so any frame that does not reach it (no features, static map lost) breaks the chain.
   const std::unordered_set<LandmarkId> last_candidates =
       std::exchange(I.last_candidate_landmarks, {});
+  const std::unordered_map<LandmarkId, int> last_held = std::exchange(I.last_held_landmarks, {});
   const int last_evidence = std::exchange(I.evidence, 0);  // detection.evidence_frames, likewise
   const PipelineOptions& o = I.o;
   FrameOutput out;
@@ -1397,10 +1419,27 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   Timer t_det;
   const DetectionOptions& d = o.detection;
   bool detected = false;
+  // Segments that look moving but started no map in this frame (held back from the static map),
+  // for at most detection.hold_back_frames frames in a row, counted by their matched landmarks.
+  std::unordered_set<int> suspect_segments;
+  std::unordered_map<LandmarkId, int> held_landmarks;
+  auto hold_back = [&](const std::vector<int>& segments, const std::vector<LandmarkId>& matched) {
+    if (d.hold_back_frames <= 0) return;
+    int streak = 0;  // frames in a row held back so far
+    for (LandmarkId id : matched) {
+      const auto it = last_held.find(id);
+      if (it != last_held.end()) streak = std::max(streak, it->second);
+    }
+    if (streak >= d.hold_back_frames) return;
+    suspect_segments.insert(segments.begin(), segments.end());
+    for (LandmarkId id : matched) held_landmarks[id] = std::max(held_landmarks[id], streak + 1);
+  };
   if (static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps) {
     std::unordered_map<int, LandmarkId> static_match;  // frame point -> static landmark
+    std::unordered_map<int, const DescriptorMatch*> static_descriptor_match;  // the same, whole
     for (const DescriptorMatch& m : sreg.matches) {
       static_match[m.query] = sreg.set.points[static_cast<size_t>(m.train)].id;
+      static_descriptor_match[m.query] = &m;
     }
     std::unordered_map<LandmarkId, Eigen::Vector3d> lm_pos;
     for (const PointLandmark& p : sreg.set.points) lm_pos[p.id] = p.p_in_map;
@@ -1409,6 +1448,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       int segment;
       std::vector<Eigen::Vector3d> p_cam, p_map;  // outlier matches
       std::vector<LandmarkId> outlier_landmarks;  // their static landmarks
+      std::vector<const DescriptorMatch*> outlier_matches;
       std::vector<LandmarkId> matched_landmarks;
       Alignment motion;  // map_from_camera of the segment's own motion
       // detection.weak_candidate_outliers: outliers sharing the motion, whether the old places
@@ -1438,6 +1478,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         c.p_cam.push_back(pm.p_in_camera);
         c.p_map.push_back(lm_pos[it->second]);
         c.outlier_landmarks.push_back(it->second);
+        c.outlier_matches.push_back(static_descriptor_match.at(p));
       }
       if (matched >= 3) {
         LogDebug("frame ", frame, " segment ", s, ": ", seg.points.size(), " points, ", matched,
@@ -1463,14 +1504,21 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       }
       LogDebug("frame ", frame, " segment ", s, ": candidate, ", agree, " of ", c.p_cam.size(),
                " outliers share one motion");
-      if (agree < d.min_outliers || agree < 0.5 * static_cast<double>(c.p_cam.size())) continue;
+      if (agree < d.min_outliers || agree < 0.5 * static_cast<double>(c.p_cam.size())) {
+        hold_back({c.segment}, c.matched_landmarks);
+        continue;
+      }
       // Repeated texture gives consistent wrong matches too, shifted by the texture's period.
       // A real mover vacated its old place: there the camera now sees another depth. When the
-      // apparent motion is large and most old places still hold their surface, reject.
+      // apparent motion is large and most old places still hold their surface, reject, unless
+      // (detection.texture_twins) most of those places show no twin of their landmark: a frame
+      // keypoint within texture_twin_radius_px whose descriptor is about as close to the landmark's
+      // as the outlier's own match, as a repeated texture shows; an object that slid along its own
+      // face covers its old places with other parts of its texture.
       {
         const Rigid3 camera_from_map = sreg.reg.map_from_camera.Inverse();
         std::vector<double> shift;
-        int still_there = 0, checked = 0;
+        int still_there = 0, checked = 0, twins = 0;
         for (size_t i = 0; i < c.p_cam.size(); ++i) {
           shift.push_back(
               (c.motion.b_from_a * c.p_cam[i] - sreg.reg.map_from_camera * c.p_cam[i]).norm());
@@ -1482,17 +1530,23 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
                                           static_cast<int>(std::lround(uv.x())));
           if (!(z > 0)) continue;
           ++checked;
-          still_there += std::abs(z - q.z()) < std::max(0.01, 3.0 * DepthSigma(q.z()));
+          if (std::abs(z - q.z()) >= std::max(0.01, 3.0 * DepthSigma(q.z()))) continue;
+          ++still_there;
+          if (d.texture_twins)
+            twins += HasTextureTwin(f, uv, sreg.set.descriptors, *c.outlier_matches[i], d);
         }
         const double median_shift = shift.empty() ? 0.0 : Median(std::move(shift));
         LogDebug("frame ", frame, " segment ", s, ": shift ", median_shift, " m, ", still_there,
-                 " of ", checked, " old places still occupied");
+                 " of ", checked, " old places still occupied",
+                 d.texture_twins ? ", " + std::to_string(twins) + " with a texture twin" : "");
         if (median_shift > d.vacated_check_min_shift_m && checked >= 3 &&
-            still_there > d.max_still_occupied * checked) {
+            still_there > d.max_still_occupied * checked &&
+            (!d.texture_twins || 2 * twins >= still_there)) {
           continue;
         }
         c.agree = agree;
-        c.vacated = checked >= 3 && still_there <= d.max_still_occupied * checked;
+        c.vacated = checked >= 3 && still_there <= d.max_still_occupied * checked &&
+                    median_shift > d.vacated_check_min_shift_m;
         for (LandmarkId id : agreeing) c.seen_before |= last_candidates.count(id) > 0;
         candidate_landmarks.insert(agreeing.begin(), agreeing.end());
       }
@@ -1500,6 +1554,9 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     }
     I.last_candidate_landmarks = std::move(candidate_landmarks);
     I.evidence = cands.empty() ? 0 : last_evidence + 1;
+    if (!cands.empty() && I.evidence < d.evidence_frames) {
+      for (const Candidate& c : cands) hold_back({c.segment}, c.matched_landmarks);  // pending
+    }
     if (!cands.empty() && I.evidence >= d.evidence_frames) {
       // Groups of consistent motion (beyond the paper (b)); without splitting one group.
       std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
@@ -1677,6 +1734,12 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         if (agree < d.weak_candidate_outliers && !vacated && !seen_before) {
           LogDebug("frame ", frame, ": a weak group (", agree, " moving outliers in ",
                    g.members.size(), " segment(s), no old place vacated) waits for a second frame");
+          std::vector<LandmarkId> matched;
+          for (int m : g.members) {
+            const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
+            matched.insert(matched.end(), l.begin(), l.end());
+          }
+          hold_back({segs.begin(), segs.end()}, matched);
           continue;
         }
         if (static_cast<int>(maps_.size()) - 1 >= d.max_object_maps) continue;
@@ -1727,6 +1790,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       }
     }
   }
+  I.last_held_landmarks = std::move(held_landmarks);
   ms["detection"] = t_det.ElapsedMs();
 
   // --- Map update: only maps whose registration succeeded. ---
@@ -1744,9 +1808,11 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
       // A static-map measurement that matched a landmark but is no inlier of the pose is
       // suspect (a mover not yet detected, a wrong match): it neither observes nor creates.
       if (k == 0 && static_outlier.count(static_cast<int>(i))) continue;
+      if (k == 0 && suspect_segments.count(f.points[i].segment)) continue;
       if (cls.point_map[i] == k) in.points.push_back(static_cast<int>(i));
     }
     for (size_t i = 0; i < f.planes.size(); ++i) {
+      if (k == 0 && suspect_segments.count(f.planes[i].segment)) continue;
       if (cls.plane_map[i] == k) in.planes.push_back(static_cast<int>(i));
     }
     in.point_matches = pin;

@@ -336,6 +336,16 @@ const Json& ObjectNamed(const Json& metrics, const std::string& name) {
   return none;
 }
 
+// The fast preset at run seed 0 on `seq`, into tmp/default, and with `change` added, into
+// tmp/changed: an option's effect on one render.
+std::pair<RunSummary, RunSummary> FastDefaultAndChanged(const fs::path& seq, const fs::path& tmp,
+                                                        const std::string& change) {
+  std::vector<std::string> changed = FastPresetSets();
+  changed.push_back(change);
+  RunSummary fast = RunOn(seq, tmp / "default", FastPresetSets(), 0);
+  return {std::move(fast), RunOn(seq, tmp / "changed", changed, 0)};
+}
+
 // Column `column` (0-based) of FILE's first row whose first column is `frame` and, with
 // map >= 0, whose second is `map` (metrics.classification.csv, map_stats.csv).
 double CsvValue(const fs::path& file, int frame, int map, int column) {
@@ -650,6 +660,48 @@ TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContami
   EXPECT_LE(contamination(a, ca["map_id"].get<int>()), 0.02);  // measured 0.0%
 }
 
+// Scene 1 rendered with noise and texture seed 11: the box jumps 11 cm at frame 15, while the
+// camera jumps to a new view, and only 3 of its 21 points match static landmarks, 3 outliers
+// that share no motion: no detection. Without detection.hold_back_frames the box's other 18
+// points became static landmarks at its new place in that frame, so at frame 16 it looked static
+// and the box was found only after its next jump (latency 20 in the 60-frame run). Held back,
+// its points keep matching their old landmarks and it gets its own map at frame 17.
+TEST(EndToEndScene1Render11, ASegmentThatLooksMovingAddsNothingToTheStaticMap) {
+  test::TempDir tmp;
+  Render("paper_scene1_desk_discrete", 25, tmp / "seq", 11);
+  const RunSummary with = RunOn(tmp / "seq", tmp / "with");
+  const RunSummary without = RunOn(tmp / "seq", tmp / "without", {"detection.hold_back_frames=0"});
+  EXPECT_EQ(with.ok, 25);
+  const Json a = Eval(tmp / "with", tmp / "seq"), b = Eval(tmp / "without", tmp / "seq");
+  const Json& box = ObjectNamed(a, "red_box");
+  ASSERT_FALSE(box["map_id"].is_null());
+  EXPECT_GE(box["detection_latency_frames"].get<int>(), 0);
+  EXPECT_LE(box["detection_latency_frames"].get<int>(), 2);
+  EXPECT_TRUE(HasEvent(with, "object map 1 created at frame 17"));
+  const Json& late = ObjectNamed(b, "red_box");
+  EXPECT_TRUE(late["map_id"].is_null() || late["detection_latency_frames"].get<int>() > 2)
+      << "the box no longer goes unseen at frame 15 on this render without the rule";
+}
+
+// The same render with the fast preset: at frame 15 the box's 4 matched points are outliers
+// that share its 13 cm motion, but 3 of their 4 old places still show a surface at the old
+// depth (the box slid along its own face), which the repeated-texture test took for a texture
+// period and rejected; the static map then took the box's new place. None of those 3 places
+// shows a twin of its landmark (detection.texture_twins), so the box is a candidate, waits one
+// frame as a weak group and gets its map at frame 16 (measured without twins: at frame 35).
+TEST(EndToEndScene1Render11, AnObjectThatSlidAlongItsFaceIsNoRepeatedTexture) {
+  test::TempDir tmp;
+  Render("paper_scene1_desk_discrete", 20, tmp / "seq", 11);
+  const auto [with, b] =
+      FastDefaultAndChanged(tmp / "seq", tmp.path(), "detection.texture_twins=false");
+  EXPECT_TRUE(HasEvent(with, "object map 1 created at frame 16"));
+  const Json a = Eval(tmp / "default", tmp / "seq");
+  const Json& box = ObjectNamed(a, "red_box");
+  ASSERT_FALSE(box["map_id"].is_null());
+  EXPECT_LE(box["detection_latency_frames"].get<int>(), 2);
+  EXPECT_EQ(b.maps, 1) << "the box is no longer rejected as repeated texture without twins";
+}
+
 // two_objects_simultaneous rendered with noise and texture seed 12, fast preset, run seed 0 (the
 // acceptance runs' seed): the can turns and shows its map few SIFT points it knows; its
 // frame-based poses fall to 5-7 inliers, below min_object_inliers, and a cylinder gives no plane
@@ -660,11 +712,9 @@ TEST_F(EndToEndTwoObjects, WholeSegmentClaimRaisesTheCrateF1WithoutAddingContami
 TEST(EndToEndTwoObjectsRender12, PhotometricallyVerifiedFramePosesKeepTheTurningCanInOneMap) {
   test::TempDir tmp;
   Render("two_objects_simultaneous", 90, tmp / "seq", 12);
-  std::vector<std::string> off = FastPresetSets();
-  off.push_back("registration.photometric_frame_poses=false");
-  const RunSummary with = RunOn(tmp / "seq", tmp / "with", FastPresetSets(), 0);
-  const RunSummary without = RunOn(tmp / "seq", tmp / "without", off, 0);
-  const Json a = Eval(tmp / "with", tmp / "seq"), b = Eval(tmp / "without", tmp / "seq");
+  const auto [with, without] =
+      FastDefaultAndChanged(tmp / "seq", tmp.path(), "registration.photometric_frame_poses=false");
+  const Json a = Eval(tmp / "default", tmp / "seq"), b = Eval(tmp / "changed", tmp / "seq");
   auto can = [](const Json& m) -> const Json& { return ObjectNamed(m, "can"); };
   ASSERT_FALSE(can(a)["map_id"].is_null());
   ASSERT_FALSE(can(b)["map_id"].is_null());
@@ -702,13 +752,45 @@ TEST(EndToEndObjectDominant, PartsMovingLikeATrackedObjectJoinItsMap) {
 TEST(EndToEndStaticOnly, AWeakCandidateWithoutVacatedPlacesWaitsForASecondFrame) {
   test::TempDir tmp;
   Render("static_only", 40, tmp / "seq", 7);
-  std::vector<std::string> with = FastPresetSets(), without = with;
-  without.push_back("detection.weak_candidate_outliers=0");
-  const RunSummary a = RunOn(tmp / "seq", tmp / "with", with, 0);
-  const RunSummary b = RunOn(tmp / "seq", tmp / "without", without, 0);
+  const auto [a, b] =
+      FastDefaultAndChanged(tmp / "seq", tmp.path(), "detection.weak_candidate_outliers=0");
   EXPECT_EQ(a.ok, 40);
   EXPECT_EQ(a.maps, 1) << "no object map on a static scene";
   EXPECT_EQ(b.maps, 2) << "the case this guards against no longer arises on this render";
+}
+
+// static_only (its own render), fast preset, run seed 0: a 9-point segment has 3 matched static
+// landmarks, all 3 outliers that share no motion, at frame 44, so detection.hold_back_frames
+// keeps it out of the static map; at frame 45 its 3 matches are outliers again and share a 3 cm
+// "motion", and 2 of their 3 old places show another depth. A 3 cm shift is within the
+// tolerance a vacated place is judged by (the surface moved by so little still covers its old
+// place), so those places are no evidence: the weak group waits for a second frame and no map
+// starts. Vacancy counted below 5 cm (vacated_check_min_shift_m 0.02) starts one.
+TEST(EndToEndStaticOnly, OldPlacesLeftBySmallShiftsAreNoEvidenceOfMotion) {
+  test::TempDir tmp;
+  Render("static_only", 50, tmp / "seq");
+  const auto [a, b] =
+      FastDefaultAndChanged(tmp / "seq", tmp.path(), "detection.vacated_check_min_shift_m=0.02");
+  EXPECT_EQ(a.ok, 50);
+  EXPECT_EQ(a.maps, 1) << "no object map on a static scene";
+  EXPECT_TRUE(HasEvent(b, "object map 1 created at frame 45"))
+      << "the case this guards against no longer arises on this render";
+}
+
+// static_only rendered with seed 12, fast preset, run seed 0: an 11-point segment has 4 matched
+// static landmarks, all outliers sharing no motion, in frames 27 and 28. Held back from the
+// static map in both frames (detection.hold_back_frames above 1), it kept those outliers until
+// at frame 29 five of them agreed on an 8.8 mm "motion", enough for a map. Held back for one
+// frame only (the default), its points become static landmarks at frame 28 and no map starts.
+TEST(EndToEndStaticOnlyRender12, ASegmentIsHeldBackFromTheStaticMapForOneFrameOnly) {
+  test::TempDir tmp;
+  Render("static_only", 32, tmp / "seq", 12);
+  const auto [s, unlimited] =
+      FastDefaultAndChanged(tmp / "seq", tmp.path(), "detection.hold_back_frames=100");
+  EXPECT_EQ(s.ok, 32);
+  EXPECT_EQ(s.maps, 1) << "no object map on a static scene";
+  EXPECT_TRUE(HasEvent(unlimited, "object map 1 created at frame 29"))
+      << "the case this guards against no longer arises on this render";
 }
 
 }  // namespace
