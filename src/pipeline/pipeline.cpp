@@ -1435,12 +1435,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
     for (LandmarkId id : matched) held_landmarks[id] = std::max(held_landmarks[id], streak + 1);
   };
   if (static_ok && d.enabled && static_cast<int>(maps_.size()) - 1 < d.max_object_maps) {
-    std::unordered_map<int, LandmarkId> static_match;  // frame point -> static landmark
-    std::unordered_map<int, const DescriptorMatch*> static_descriptor_match;  // the same, whole
-    for (const DescriptorMatch& m : sreg.matches) {
-      static_match[m.query] = sreg.set.points[static_cast<size_t>(m.train)].id;
-      static_descriptor_match[m.query] = &m;
-    }
+    std::unordered_map<int, const DescriptorMatch*> static_match;  // frame point -> its match
+    for (const DescriptorMatch& m : sreg.matches) static_match[m.query] = &m;
     std::unordered_map<LandmarkId, Eigen::Vector3d> lm_pos;
     for (const PointLandmark& p : sreg.set.points) lm_pos[p.id] = p.p_in_map;
 
@@ -1471,14 +1467,15 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         const PointMeasurement& pm = f.points[static_cast<size_t>(p)];
         auto it = static_match.find(p);
         if (!pm.has_depth || it == static_match.end()) continue;
+        const LandmarkId landmark = sreg.set.points[static_cast<size_t>(it->second->train)].id;
         ++matched;
-        c.matched_landmarks.push_back(it->second);
+        c.matched_landmarks.push_back(landmark);
         if (static_inlier.count(p)) continue;
         ++outliers;
         c.p_cam.push_back(pm.p_in_camera);
-        c.p_map.push_back(lm_pos[it->second]);
-        c.outlier_landmarks.push_back(it->second);
-        c.outlier_matches.push_back(static_descriptor_match.at(p));
+        c.p_map.push_back(lm_pos[landmark]);
+        c.outlier_landmarks.push_back(landmark);
+        c.outlier_matches.push_back(it->second);
       }
       if (matched >= 3) {
         LogDebug("frame ", frame, " segment ", s, ": ", seg.points.size(), " points, ", matched,
@@ -1584,6 +1581,15 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
           ab.second.insert(ab.second.end(), c.p_map.begin(), c.p_map.end());
         }
         return ab;
+      };
+      // The static landmarks the group's members matched (inliers or not).
+      auto group_landmarks = [&](const Group& g) {
+        std::vector<LandmarkId> l;
+        for (int m : g.members) {
+          const auto& c = cands[static_cast<size_t>(m)].matched_landmarks;
+          l.insert(l.end(), c.begin(), c.end());
+        }
+        return l;
       };
       for (size_t i = 0; i < cands.size(); ++i) {
         int joined = -1;
@@ -1707,10 +1713,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
                 *I.tracks[static_cast<size_t>(join)].static_from_map_before_motion *
                 oregs[static_cast<size_t>(join)].map_from_camera;
             static_planes_of(g, in.planes, &before, &moved_out_planes);
-            for (int m : g.members) {
-              const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
-              moved_out.insert(moved_out.end(), l.begin(), l.end());
-            }
+            const std::vector<LandmarkId> matched = group_landmarks(g);
+            moved_out.insert(moved_out.end(), matched.begin(), matched.end());
             out.events.push_back(std::to_string(segs.size()) + " moving segment(s), " +
                                  std::to_string(n3d) + " 3D points joined object map " +
                                  std::to_string(join) + " by its motion at frame " +
@@ -1734,12 +1738,7 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         if (agree < d.weak_candidate_outliers && !vacated && !seen_before) {
           LogDebug("frame ", frame, ": a weak group (", agree, " moving outliers in ",
                    g.members.size(), " segment(s), no old place vacated) waits for a second frame");
-          std::vector<LandmarkId> matched;
-          for (int m : g.members) {
-            const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
-            matched.insert(matched.end(), l.begin(), l.end());
-          }
-          hold_back({segs.begin(), segs.end()}, matched);
+          hold_back({segs.begin(), segs.end()}, group_landmarks(g));
           continue;
         }
         if (static_cast<int>(maps_.size()) - 1 >= d.max_object_maps) continue;
@@ -1767,10 +1766,8 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         for (int i : in.planes) cls.plane_map[static_cast<size_t>(i)] = id;
         static_planes_of(g, in.planes, g.has_motion ? &g.motion : nullptr, &moved_out_planes);
         out.camera_from_objectmap[id] = Rigid3::Identity();
-        for (int m : g.members) {
-          const auto& l = cands[static_cast<size_t>(m)].matched_landmarks;
-          moved_out.insert(moved_out.end(), l.begin(), l.end());
-        }
+        const std::vector<LandmarkId> matched = group_landmarks(g);
+        moved_out.insert(moved_out.end(), matched.begin(), matched.end());
         out.events.push_back("object map " + std::to_string(id) + " created at frame " +
                              std::to_string(frame) + " from " + std::to_string(segs.size()) +
                              " segment(s), " + std::to_string(n3d) + " 3D points");
