@@ -11,8 +11,9 @@
 # JR_NIGHTLY_PERF=0 to skip the end-to-end benchmark (build/bin/bench_pipeline, about 6 min idle)
 # and its gate against results/perf/bench_pipeline.json (scripts/perf-gate.py, fps within
 # JR_NIGHTLY_PERF_TOL, default 0.3 relative, after scaling for the host probes; Debian's
-# compare.py table beside it when installed). Both gates scale run times by the host probe of
-# each run or benchmark (docs/batch.md, "Host speed").
+# compare.py table beside it when installed). Both gates scale run times by the host probes
+# (docs/batch.md, "Host speed"): compare by the batch's median probe against the baseline's,
+# perf-gate.py by each benchmark's own.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 report="${1:-out/nightly/$(date -u +%Y-%m-%d)}"

@@ -149,6 +149,36 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
                              const Tolerances& tol, const CompareOptions& opt) {
   const auto b = Reduce(base), n = Reduce(next);
   CompareResult res;
+  res.host_scaling = opt.host_scaling;
+  // The probes (base, new) of each ok pair whose two rows can be compared by them.
+  std::map<std::string, std::pair<double, double>> probes;
+  if (opt.host_scaling != HostScaling::kOff) {
+    const auto number = [](const Reduced& r, const char* key) {
+      const auto it = r.numbers.find(key);
+      return it == r.numbers.end() ? 0.0 : it->second;
+    };
+    for (const auto& [key, br] : b) {
+      const auto it = n.find(key);
+      if (it == n.end() || !br.ok || !it->second.ok) continue;
+      const Reduced& nr = it->second;
+      const double pb = number(br, "runtime.host_probe_ms");
+      const double pn = number(nr, "runtime.host_probe_ms");
+      if (pb > 0 && pn > 0 &&
+          number(br, "runtime.host_probe_version") == number(nr, "runtime.host_probe_version")) {
+        probes[key] = {pb, pn};
+      }
+    }
+  }
+  if (opt.host_scaling == HostScaling::kBatch && !probes.empty()) {
+    std::vector<double> pbs, pns;
+    for (const auto& [key, p] : probes) {
+      pbs.push_back(p.first);
+      pns.push_back(p.second);
+    }
+    res.base_probe_ms = Median(pbs);
+    res.new_probe_ms = Median(pns);
+    res.host_speed = res.base_probe_ms / res.new_probe_ms;
+  }
   auto add = [&](CompareEntry e) {
     if (e.regression) ++res.regressions;
     if (e.verdict == Verdict::kBetter) ++res.better;
@@ -174,20 +204,14 @@ CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vect
                 nr.ok ? Verdict::kBetter : Verdict::kSame, false, ""));
       continue;
     }
-    // NEW's host speed relative to BASE's (< 1: NEW ran on a slower host), from the two pairs'
-    // host probes (medians over repeats, as the metrics); 0 when they cannot be compared.
+    // NEW's host speed relative to BASE's (< 1: NEW ran on a slower host), from the host probes
+    // (medians over repeats, as the metrics): this pair's or the batch's; 0 when this pair's
+    // probes cannot be compared.
     double speed = 0.0;
-    if (opt.host_scaling) {
-      const auto probe = [](const Reduced& r, const char* key) {
-        const auto it = r.numbers.find(key);
-        return it == r.numbers.end() ? 0.0 : it->second;
-      };
-      const double pb = probe(br, "runtime.host_probe_ms"), pn = probe(nr, "runtime.host_probe_ms");
-      if (pb > 0 && pn > 0 &&
-          probe(br, "runtime.host_probe_version") == probe(nr, "runtime.host_probe_version")) {
-        speed = pb / pn;
-        ++res.host_scaled_pairs;
-      }
+    if (const auto p = probes.find(key); p != probes.end()) {
+      speed = opt.host_scaling == HostScaling::kBatch ? res.host_speed
+                                                      : p->second.first / p->second.second;
+      ++res.host_scaled_pairs;
     }
     std::set<std::string> names;
     for (const auto& [m, v] : br.numbers) names.insert(m);
@@ -281,9 +305,15 @@ std::string FormatCompare(const CompareResult& r, bool all) {
     os << line;
     if (e.regression) os << "          " << e.why << "\n";
   }
-  if (r.host_scaled_pairs > 0) {
+  if (r.host_scaled_pairs > 0 && r.host_scaling == HostScaling::kBatch) {
     os << "host_scaled run times of " << r.host_scaled_pairs << " of " << r.pairs
-       << " pairs are scaled by the ratio of their host probes (runtime.host_probe_ms)\n";
+       << " pairs are scaled by " << Text(r.host_speed)
+       << " for a time, its inverse for a rate: the median host probe of BASE, "
+       << Text(r.base_probe_ms) << " ms, over NEW's, " << Text(r.new_probe_ms)
+       << " ms (runtime.host_probe_ms)\n";
+  } else if (r.host_scaled_pairs > 0) {
+    os << "host_scaled run times of " << r.host_scaled_pairs << " of " << r.pairs
+       << " pairs are scaled by the ratio of their own host probes (runtime.host_probe_ms)\n";
   }
   os << r.pairs << " paired runs: " << r.better << " better, " << r.worse << " worse, " << r.same
      << " same (gated metrics); " << r.regressions << " regression"

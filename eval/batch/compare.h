@@ -17,8 +17,8 @@ struct ToleranceRule {
   int better = 0;        // -1: lower is better, +1: higher is better
   bool runtime = false;  // a timing metric (skipped by --no-runtime)
   // A time (better lower) or rate (better higher) that scales with the host's speed: compared
-  // after scaling NEW by the ratio of the two runs' host probes (runtime.host_probe_ms,
-  // core/host_probe.h) when both rows have one of the same version.
+  // after scaling NEW by the host's speed relative to BASE's, from the host probes of the rows
+  // (runtime.host_probe_ms, core/host_probe.h; CompareOptions::host_scaling).
   bool host_scaled = false;
 };
 
@@ -47,15 +47,32 @@ struct CompareEntry {
   std::string next_raw;
 };
 
+// How the host's speed of NEW relative to BASE is found for host_scaled rules. Only rows whose
+// probes can be compared count: both rows of an ok pair have runtime.host_probe_ms of the same
+// runtime.host_probe_version.
+enum class HostScaling {
+  kOff,     // raw values
+  kPerRun,  // each pair by its own two probes (base_probe / new_probe)
+  // Every pair by one factor, the median probe of BASE's rows over the median probe of NEW's
+  // (docs/batch.md, "Host speed"): a run's own probes, taken before and after its frames, read
+  // up to 2x apart in one run of a 2-job batch (the sibling job busy or not), which a batch-wide
+  // median does not.
+  kBatch,
+};
+
 struct CompareOptions {
-  bool runtime = true;       // false: timing rules are not gated (different machines)
-  bool host_scaling = true;  // false: host_scaled rules compare the raw values
+  bool runtime = true;  // false: timing rules are not gated (different machines)
+  HostScaling host_scaling = HostScaling::kBatch;
 };
 
 struct CompareResult {
   std::vector<CompareEntry> entries;
   int pairs = 0, regressions = 0, better = 0, worse = 0, same = 0;
   int host_scaled_pairs = 0;  // pairs whose run times were scaled by their host probes
+  HostScaling host_scaling = HostScaling::kOff;  // as used
+  // kBatch: the median probes (ms) of the scaled pairs' BASE and NEW rows, and NEW's host speed
+  // relative to BASE's (base / new; 0 when no pair could be scaled).
+  double base_probe_ms = 0, new_probe_ms = 0, host_speed = 0;
 };
 
 CompareResult CompareResults(const std::vector<ResultRow>& base, const std::vector<ResultRow>& next,

@@ -13,23 +13,31 @@ const char* CmdCompareSummary() {
   return "compare two batch results; exit 1 on a regression beyond tolerance";
 }
 
+// The batch host factor and its probes, null where none was found (--host-scaling run or off,
+// or no pair with comparable probes).
+static Json NullIfZero(double x) { return x > 0 ? Json(x) : Json(); }
+
 int CmdCompare(int argc, char** argv) {
   ArgParser p(
       "compare",
-      "BASE NEW [--tolerances T.json] [--all] [--no-runtime] [--no-host-scaling] [--json FILE]",
+      "BASE NEW [--tolerances T.json] [--all] [--no-runtime] [--host-scaling MODE] [--json FILE]",
       "Pairs the result rows of BASE and NEW (batch folders or results.jsonl files) by\n"
       "(sequence, overrides, seed), takes the median over repeated runs, and checks every metric\n"
       "that has a tolerance rule (default: results/tolerances.json of the source tree). Prints\n"
       "what got better, worse or stayed. Run times of rules marked host_scaled are compared\n"
-      "after scaling NEW by the ratio of the two runs' host probes (runtime.host_probe_ms: how\n"
-      "fast the host was around each run), when both have one. Exit 0: no regression; 1: a\n"
-      "regression (named); 2: bad usage.");
+      "after scaling NEW by how fast the host was (runtime.host_probe_ms, measured around each\n"
+      "run): by default by the median probe of BASE's rows over NEW's, for pairs whose rows\n"
+      "both have one. Exit 0: no regression; 1: a regression (named); 2: bad usage.");
   p.Positional("BASE", "baseline batch folder or results.jsonl");
   p.Positional("NEW", "new batch folder or results.jsonl");
   p.Option("tolerances", "T.json", "tolerance rules (docs/batch.md)");
   p.Flag("all", "list every metric, not only changes beyond tolerance");
   p.Flag("no-runtime", "do not gate timing metrics (results from different machines)");
-  p.Flag("no-host-scaling", "compare host_scaled run times raw, not scaled by the host probes");
+  p.Option("host-scaling", "MODE",
+           "batch (default): one factor for all pairs, the ratio of the median host probes; "
+           "run: each pair by its own two probes (noisier: docs/batch.md, \"Host speed\"); "
+           "off: raw run times");
+  p.Flag("no-host-scaling", "the same as --host-scaling off");
   p.Option("json", "FILE", "also write the comparison as JSON");
   if (!p.Parse(argc, argv)) return 0;
   if (p.positionals().size() != 2) throw UsageError("expected BASE and NEW");
@@ -39,7 +47,16 @@ int CmdCompare(int argc, char** argv) {
   const auto next = batch::ReadResults(p.positionals()[1]);
   batch::CompareOptions opt;
   opt.runtime = !p.Has("no-runtime");
-  opt.host_scaling = !p.Has("no-host-scaling");
+  const std::string scaling = p.Has("no-host-scaling") ? "off" : p.GetOr("host-scaling", "batch");
+  if (scaling == "batch") {
+    opt.host_scaling = batch::HostScaling::kBatch;
+  } else if (scaling == "run") {
+    opt.host_scaling = batch::HostScaling::kPerRun;
+  } else if (scaling == "off") {
+    opt.host_scaling = batch::HostScaling::kOff;
+  } else {
+    throw UsageError("--host-scaling must be batch, run or off, got '" + scaling + "'");
+  }
   const batch::CompareResult r = batch::CompareResults(base, next, tol, opt);
   std::printf("%s", batch::FormatCompare(r, p.Has("all")).c_str());
   if (p.Has("json")) {
@@ -59,6 +76,10 @@ int CmdCompare(int argc, char** argv) {
                                               {"better", r.better},
                                               {"worse", r.worse},
                                               {"host_scaled_pairs", r.host_scaled_pairs},
+                                              {"host_scaling", scaling},
+                                              {"host_speed", NullIfZero(r.host_speed)},
+                                              {"base_probe_ms", NullIfZero(r.base_probe_ms)},
+                                              {"new_probe_ms", NullIfZero(r.new_probe_ms)},
                                               {"changes", entries}}));
   }
   if (r.regressions > 0) {

@@ -544,7 +544,7 @@ TEST(Compare, HostScaledRunTimesFollowTheHostProbe) {
   EXPECT_EQ(r.host_scaled_pairs, 1);
   // Unscaled, the same rows are two regressions (fps -33%, ms +50%).
   batch::CompareOptions raw;
-  raw.host_scaling = false;
+  raw.host_scaling = batch::HostScaling::kOff;
   EXPECT_EQ(batch::CompareResults(base, slow_host, tol, raw).regressions, 2);
   // The same host and 1.5x slower runs: a regression of the code, named with its scaling.
   r = batch::CompareResults(base, {row(10 / 1.5, 15)}, tol);
@@ -568,6 +568,62 @@ TEST(Compare, HostScaledRunTimesFollowTheHostProbe) {
   test::WriteFile(tmp / "t.json",
                   R"({"metrics": {"a.b": {"rel": 0.1, "better": "lower", "host_scaled": true}}})");
   EXPECT_THROW(batch::Tolerances::Load(tmp / "t.json"), Error);
+}
+
+// By default one factor scales every pair: the median probe of BASE over that of NEW. A run whose
+// own probes caught the host in a fast moment (the other job of the batch idle) is not scaled by
+// them alone; a run that is slower than the others on the same host still fails.
+TEST(Compare, HostScalingUsesTheBatchMedianProbe) {
+  batch::Tolerances tol = TestTolerances();
+  tol.rules[2].host_scaled = true;  // runtime.fps
+  auto row = [](const std::string& seq, double fps, double probe_ms) {
+    ResultRow r = Row(seq, 0.3, 0.01, fps);
+    r.metrics["runtime.host_probe_ms"] = probe_ms;
+    r.metrics["runtime.host_probe_version"] = 1;
+    return r;
+  };
+  const std::vector<std::string> seqs = {"a", "b", "c", "d", "e"};
+  std::vector<ResultRow> base, next;
+  for (const auto& q : seqs) base.push_back(row(q, 10, 15));
+  // NEW: the host 1.5x slower throughout (probes 22.5 ms, fps 10 -> 6.67), except that run c's
+  // probes read 11 ms although it ran as slowly as the others.
+  for (const auto& q : seqs) next.push_back(row(q, 10 / 1.5, q == "c" ? 11 : 22.5));
+  auto r = batch::CompareResults(base, next, tol);
+  EXPECT_EQ(r.regressions, 0) << batch::FormatCompare(r, true);
+  EXPECT_EQ(r.host_scaled_pairs, 5);
+  EXPECT_DOUBLE_EQ(r.base_probe_ms, 15);
+  EXPECT_DOUBLE_EQ(r.new_probe_ms, 22.5);
+  EXPECT_DOUBLE_EQ(r.host_speed, 15 / 22.5);
+  const std::string table = batch::FormatCompare(r, false);
+  EXPECT_NE(table.find("median host probe of BASE, 15 ms, over NEW's, 22.5 ms"), std::string::npos)
+      << table;
+  // Scaled by its own probes, run c reads as 10 / 1.5 x 11 / 15 = 4.9 fps: a false regression.
+  batch::CompareOptions per_run;
+  per_run.host_scaling = batch::HostScaling::kPerRun;
+  r = batch::CompareResults(base, next, tol, per_run);
+  ASSERT_EQ(r.regressions, 1) << batch::FormatCompare(r, true);
+  EXPECT_EQ(r.host_speed, 0);
+  for (const auto& e : r.entries) {
+    if (e.regression) {
+      EXPECT_EQ(e.pair.substr(0, 1), "c") << e.pair;
+    }
+  }
+  // Run d 2.25x slower than in BASE on the 1.5x slower host: slower code, found by the batch
+  // factor.
+  next[3] = row("d", 10 / 2.25, 22.5);
+  r = batch::CompareResults(base, next, tol);
+  ASSERT_EQ(r.regressions, 1) << batch::FormatCompare(r, true);
+  for (const auto& e : r.entries) {
+    if (e.regression) {
+      EXPECT_EQ(e.pair.substr(0, 1), "d") << e.pair;
+    }
+  }
+  // A failed pair's probes do not count (only ok pairs are scaled).
+  next[0].status = "failed";
+  next[0].metrics["runtime.host_probe_ms"] = 1;
+  r = batch::CompareResults(base, next, tol);
+  EXPECT_EQ(r.host_scaled_pairs, 4);
+  EXPECT_DOUBLE_EQ(r.new_probe_ms, 22.5);
 }
 
 TEST(Compare, TolerancePatternsAndStrictFile) {
