@@ -304,6 +304,9 @@ void Describe(DetectionOptions& o, V& v) {
   v("min_plane_evidence", o.min_plane_evidence);
   v("plane_centroid_distance_m", o.plane_centroid_distance_m);
   v("reclaim_on_relocalisation", o.reclaim_on_relocalisation);
+  v("refit_history", o.refit_history);
+  v("refit_history_min_inliers", o.refit_history_min_inliers);
+  v("history_radius_m", o.history_radius_m);
   v("max_object_maps", o.max_object_maps);
 }
 template <class V>

@@ -43,6 +43,8 @@ void DetectionOptions::Check() const {
   JR_CHECK(texture_twin_distance_factor > 0, "detection.texture_twin_distance_factor must be > 0");
   JR_CHECK(weak_candidate_outliers >= 0, "detection.weak_candidate_outliers must be >= 0");
   JR_CHECK(hold_back_frames >= 0, "detection.hold_back_frames must be >= 0");
+  JR_CHECK(refit_history_min_inliers >= 3, "detection.refit_history_min_inliers must be >= 3");
+  JR_CHECK(history_radius_m > 0, "detection.history_radius_m must be > 0");
   JR_CHECK(max_adjacent_size_ratio > 0, "detection.max_adjacent_size_ratio must be > 0");
   JR_CHECK(max_adjacent_static_inliers >= 0, "detection.max_adjacent_static_inliers must be >= 0");
   JR_CHECK(min_claimed_fraction >= 0, "detection.min_claimed_fraction must be >= 0");

@@ -26,6 +26,15 @@ namespace {
 
 constexpr uint16_t kNoLabel = 65535;
 
+// A static point landmark at an object's place before it moved: its position in the static map,
+// its descriptor, its id there and the frame it was made in.
+struct HistoryPoint {
+  Eigen::Vector3d p_in_static;
+  cv::Mat descriptor;
+  LandmarkId id = -1;
+  int first_frame = -1;
+};
+
 struct MapTrack {
   bool tracked_last = false;  // localised in the previous processed frame
   bool tracked_before_last = false;
@@ -51,7 +60,12 @@ struct MapTrack {
   // map starts from a detected motion or from init.object_mask.
   std::optional<Rigid3> static_from_map_before_motion;
   int history_first_frame = -1;  // first frame of the static landmarks the object took over
-  int last_tracked_frame = -1;   // last frame the map was localised in (-1: never)
+  // The last frame in which the object was seen at its old place (before it moved).
+  int history_last_frame = -1;
+  // The static point landmarks it took over, as they were in the static map (where the object
+  // stood): Pipeline::ObjectHistories refits static_from_map_before_motion to them at the end.
+  std::vector<HistoryPoint> history_points;
+  int last_tracked_frame = -1;  // last frame the map was localised in (-1: never)
 };
 
 // Frame-based registration with the candidate matches kept (detection needs the measurements
@@ -413,15 +427,15 @@ RegistrationResult RegisterByPlaneHypotheses(const FrameFeatures& f, const Intri
   return best;
 }
 
-// Removes the point and plane landmarks from `map`, with the keyframe segments of which at least
-// `fraction` of the point landmarks are among the given points (all their landmarks go).
-// Returns the numbers of point and plane landmarks removed (ids not in the map do not count).
-std::pair<size_t, size_t> RemoveWithSegments(Map* map, const std::vector<LandmarkId>& point_ids,
-                                             const std::vector<LandmarkId>& plane_ids,
-                                             double fraction) {
+// The point and plane landmarks of `map` among the given ids, with those of the keyframe segments
+// of which at least `fraction` of the point landmarks are among the given points.
+// RemoveWithSegments removes them and returns their numbers.
+std::pair<std::set<LandmarkId>, std::set<LandmarkId>> WithSegments(
+    const Map& map, const std::vector<LandmarkId>& point_ids,
+    const std::vector<LandmarkId>& plane_ids, double fraction) {
   const std::set<LandmarkId> gone(point_ids.begin(), point_ids.end());
   std::set<LandmarkId> points = gone, planes(plane_ids.begin(), plane_ids.end());
-  for (const Keyframe& kf : map->keyframes()) {
+  for (const Keyframe& kf : map.keyframes()) {
     for (const KeyframeSegment& ks : kf.segments) {
       if (ks.point_ids.empty()) continue;
       int n = 0;
@@ -432,8 +446,15 @@ std::pair<size_t, size_t> RemoveWithSegments(Map* map, const std::vector<Landmar
       }
     }
   }
-  std::erase_if(points, [&](LandmarkId l) { return !map->points().count(l); });
-  std::erase_if(planes, [&](LandmarkId l) { return !map->planes().count(l); });
+  std::erase_if(points, [&](LandmarkId l) { return !map.points().count(l); });
+  std::erase_if(planes, [&](LandmarkId l) { return !map.planes().count(l); });
+  return {points, planes};
+}
+
+std::pair<size_t, size_t> RemoveWithSegments(Map* map, const std::vector<LandmarkId>& point_ids,
+                                             const std::vector<LandmarkId>& plane_ids,
+                                             double fraction) {
+  const auto [points, planes] = WithSegments(*map, point_ids, plane_ids, fraction);
   map->RemovePoints(std::vector<LandmarkId>(points.begin(), points.end()));
   map->RemovePlanes(std::vector<LandmarkId>(planes.begin(), planes.end()));
   return {points.size(), planes.size()};
@@ -806,6 +827,104 @@ Alignment RobustMotion(const std::vector<Eigen::Vector3d>& a, const std::vector<
   return al;
 }
 
+// Copies of the static map's point landmarks among `ids` (HistoryPoint), appended to *out.
+void CopyHistoryPoints(const Map& static_map, const std::set<LandmarkId>& ids,
+                       std::vector<HistoryPoint>* out) {
+  for (LandmarkId l : ids) {
+    const auto it = static_map.points().find(l);
+    if (it != static_map.points().end()) {
+      out->push_back({it->second.p_in_map, it->second.descriptor, l, it->second.first_frame});
+    }
+  }
+}
+
+// Where an object stood before it moved, refitted at the end of the run from all the static
+// landmarks it took over (`history`) instead of the few outliers whose shared motion detected it:
+// each is matched to the object map's point landmarks by descriptor (mutual nearest neighbours
+// passing the 0.8 ratio test), then static_from_objectmap is the rigid fit with the most pairs
+// within `tol`, among `prior` (the detection's) and `samples` fits of 3 random pairs, refined
+// by least squares on its inliers (twice at tol, then at tol / 2). nullopt when fewer than
+// `min_inliers` pairs fit; *inliers gets the indices into `history` of those that did.
+std::optional<Rigid3> RefitBeforeMotion(const std::vector<HistoryPoint>& history,
+                                        const Map& object_map, const Rigid3& prior, double tol,
+                                        int min_inliers, int samples, uint64_t seed,
+                                        std::vector<int>* inliers) {
+  inliers->clear();
+  std::vector<const MapPoint*> obj;
+  for (const auto& [id, p] : object_map.points()) {
+    if (!p.descriptor.empty()) obj.push_back(&p);
+  }
+  if (obj.size() < 2 || history.size() < 2) return std::nullopt;
+  // Nearest and second nearest object landmark of each history point, nearest history point of
+  // each object landmark.
+  std::vector<int> best_obj(history.size(), -1), best_hist(obj.size(), -1);
+  std::vector<double> d1(history.size(), 1e300), d2(history.size(), 1e300);
+  std::vector<double> o1(obj.size(), 1e300);
+  for (size_t h = 0; h < history.size(); ++h) {
+    for (size_t k = 0; k < obj.size(); ++k) {
+      if (history[h].descriptor.cols != obj[k]->descriptor.cols) continue;
+      const double d = cv::norm(history[h].descriptor, obj[k]->descriptor, cv::NORM_L2);
+      if (d < d1[h]) {
+        d2[h] = d1[h];
+        d1[h] = d;
+        best_obj[h] = static_cast<int>(k);
+      } else if (d < d2[h]) {
+        d2[h] = d;
+      }
+      if (d < o1[k]) {
+        o1[k] = d;
+        best_hist[k] = static_cast<int>(h);
+      }
+    }
+  }
+  std::vector<Eigen::Vector3d> a, b;  // object map frame, static map frame
+  std::vector<int> of;                // index into history of each pair
+  for (size_t h = 0; h < history.size(); ++h) {
+    const int k = best_obj[h];
+    if (k < 0 || best_hist[static_cast<size_t>(k)] != static_cast<int>(h)) continue;
+    if (d1[h] >= 0.8 * d2[h]) continue;
+    a.push_back(obj[static_cast<size_t>(k)]->p_in_map);
+    b.push_back(history[h].p_in_static);
+    of.push_back(static_cast<int>(h));
+  }
+  const auto fit = [&](const Rigid3& T, double t, std::vector<Eigen::Vector3d>* ka,
+                       std::vector<Eigen::Vector3d>* kb) {
+    int n = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      if ((T * a[i] - b[i]).norm() >= t) continue;
+      ++n;
+      if (ka) ka->push_back(a[i]), kb->push_back(b[i]);
+    }
+    return n;
+  };
+  Rigid3 best = prior;
+  int most = fit(prior, tol, nullptr, nullptr);
+  if (a.size() >= 3) {
+    Rng rng(seed);
+    const uint64_t n = a.size();
+    for (int it = 0; it < samples; ++it) {
+      const size_t i = rng.UniformInt(n), j = rng.UniformInt(n), k = rng.UniformInt(n);
+      if (i == j || j == k || i == k) continue;
+      const Alignment al = AlignUmeyama({a[i], a[j], a[k]}, {b[i], b[j], b[k]}, false);
+      if (!al.success) continue;
+      const int c = fit(al.b_from_a, tol, nullptr, nullptr);
+      if (c > most) most = c, best = al.b_from_a;
+    }
+  }
+  for (double t : {tol, tol, 0.5 * tol}) {
+    std::vector<Eigen::Vector3d> ka, kb;
+    if (fit(best, t, &ka, &kb) < min_inliers) break;
+    const Alignment al = AlignUmeyama(ka, kb, false);
+    if (!al.success) break;
+    best = al.b_from_a;
+  }
+  for (size_t i = 0; i < a.size(); ++i) {
+    if ((best * a[i] - b[i]).norm() < 0.5 * tol) inliers->push_back(of[i]);
+  }
+  if (static_cast<int>(inliers->size()) < min_inliers) return std::nullopt;
+  return best;
+}
+
 }  // namespace
 
 Classification ClassifyMeasurements(const FrameFeatures& f, bool static_ok,
@@ -876,6 +995,9 @@ struct Pipeline::Impl {
   // frame, with the frames in a row they were held back (detection.hold_back_frames); taken by
   // the next frame like the above.
   std::unordered_map<LandmarkId, int> last_held_landmarks;
+  // Point landmark of the static map -> the last frame it was an inlier of the static
+  // registration in (where a detected object still stood: ObjectHistories).
+  std::unordered_map<LandmarkId, int> static_inlier_frame;
   bool initialised = false;
   // Frame-based registration's descriptor indices, reused while a map's local landmark set is
   // unchanged (most frames: keyframes are added only after enough motion). 4 entries: the static
@@ -1362,7 +1484,10 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
   // The static registration's point inliers, and their count per segment (the claim extension
   // and the detection both use them).
   std::unordered_set<int> static_inlier;
-  for (const auto& m : sreg.reg.point_inliers) static_inlier.insert(m.measurement);
+  for (const auto& m : sreg.reg.point_inliers) {
+    static_inlier.insert(m.measurement);
+    if (static_ok) I.static_inlier_frame[m.landmark] = frame;
+  }
   std::vector<int> static_inliers_of_segment(f.segments.size(), 0);
   for (const int i : static_inlier) {
     const int sg = f.points[static_cast<size_t>(i)].segment;
@@ -1714,6 +1839,9 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
                 oregs[static_cast<size_t>(join)].map_from_camera;
             static_planes_of(g, in.planes, &before, &moved_out_planes);
             const std::vector<LandmarkId> matched = group_landmarks(g);
+            CopyHistoryPoints(maps_[0],
+                              WithSegments(maps_[0], matched, {}, d.segment_removal_fraction).first,
+                              &I.tracks[static_cast<size_t>(join)].history_points);
             moved_out.insert(moved_out.end(), matched.begin(), matched.end());
             out.events.push_back(std::to_string(segs.size()) + " moving segment(s), " +
                                  std::to_string(n3d) + " 3D points joined object map " +
@@ -1760,6 +1888,25 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
             }
           }
           tr.history_first_frame = first;
+          // The last frame the object was seen at its old place: the latest frame in which one
+          // of the outliers that share its motion (landmarks made at its old place) was made or
+          // was a static inlier.
+          int still = -1;
+          for (int m : g.members) {
+            const Candidate& c = cands[static_cast<size_t>(m)];
+            for (size_t q = 0; q < c.p_cam.size(); ++q) {
+              if ((g.motion * c.p_cam[q] - c.p_map[q]).norm() >= d.motion_consistency_m) continue;
+              const LandmarkId l = c.outlier_landmarks[q];
+              if (const auto it = I.static_inlier_frame.find(l);
+                  it != I.static_inlier_frame.end()) {
+                still = std::max(still, it->second);
+              }
+              if (const auto p = maps_[0].points().find(l); p != maps_[0].points().end()) {
+                still = std::max(still, p->second.first_frame);
+              }
+            }
+          }
+          tr.history_last_frame = still < 0 ? frame - 1 : std::min(still, frame - 1);
         }
         if (o.ba.async()) tr.async = std::make_unique<AsyncBundleAdjuster>(I.cam, o.ba);
         for (int i : in.points) cls.point_map[static_cast<size_t>(i)] = id;
@@ -1767,6 +1914,11 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
         static_planes_of(g, in.planes, g.has_motion ? &g.motion : nullptr, &moved_out_planes);
         out.camera_from_objectmap[id] = Rigid3::Identity();
         const std::vector<LandmarkId> matched = group_landmarks(g);
+        if (g.has_motion) {
+          CopyHistoryPoints(maps_[0],
+                            WithSegments(maps_[0], matched, {}, d.segment_removal_fraction).first,
+                            &tr.history_points);
+        }
         moved_out.insert(moved_out.end(), matched.begin(), matched.end());
         out.events.push_back("object map " + std::to_string(id) + " created at frame " +
                              std::to_string(frame) + " from " + std::to_string(segs.size()) +
@@ -1869,8 +2021,56 @@ std::vector<ObjectHistory> Pipeline::ObjectHistories() const {
     const MapTrack& tr = impl_->tracks[k];
     if (!tr.static_from_map_before_motion || tr.history_first_frame < 0) continue;
     if (tr.history_first_frame >= maps_[k].created_frame) continue;
-    out.push_back({static_cast<MapId>(k), tr.history_first_frame, maps_[k].created_frame,
-                   *tr.static_from_map_before_motion});
+    ObjectHistory h{static_cast<MapId>(k), tr.history_first_frame, maps_[k].created_frame,
+                    *tr.static_from_map_before_motion};
+    h.last_still_frame = std::min(tr.history_last_frame, maps_[k].created_frame - 1);
+    const DetectionOptions& d = impl_->o.detection;
+    if (d.refit_history) {
+      std::vector<int> inliers;
+      // With the static landmarks it took over, those still in the static map at its old place
+      // (made before its map, within history_radius_m of one of its landmarks placed there by
+      // the detection's motion): a detection takes over only the landmarks its frame matched.
+      std::vector<HistoryPoint> hp = tr.history_points;
+      std::vector<Eigen::Vector3d> placed;
+      for (const auto& [id, p] : maps_[k].points()) {
+        placed.push_back(h.static_from_objectmap * p.p_in_map);
+      }
+      for (const auto& [id, p] : maps_[0].points()) {
+        if (p.first_frame >= maps_[k].created_frame || p.descriptor.empty()) continue;
+        for (const Eigen::Vector3d& x : placed) {
+          if ((x - p.p_in_map).squaredNorm() < d.history_radius_m * d.history_radius_m) {
+            hp.push_back({p.p_in_map, p.descriptor, id, p.first_frame});
+            break;
+          }
+        }
+      }
+      const auto refit = RefitBeforeMotion(hp, maps_[k], h.static_from_objectmap,
+                                           d.motion_consistency_m, d.refit_history_min_inliers, 500,
+                                           DeriveSeed(impl_->seed, 7919 + k), &inliers);
+      h.refit_inliers = static_cast<int>(inliers.size());
+      h.history_points = static_cast<int>(hp.size());
+      if (refit) {
+        h.static_from_objectmap = *refit;
+        h.refitted = true;
+        // The refit's pairs are landmarks at the old place too: the object stood there until
+        // the last frame in which one was made or was a static inlier (the second latest of
+        // them, so that no single landmark decides).
+        std::vector<int> seen;
+        for (int i : inliers) {
+          const HistoryPoint& x = hp[static_cast<size_t>(i)];
+          int last = x.first_frame;
+          const auto it = impl_->static_inlier_frame.find(x.id);
+          if (it != impl_->static_inlier_frame.end()) last = std::max(last, it->second);
+          seen.push_back(last);
+        }
+        std::sort(seen.begin(), seen.end(), std::greater<int>());
+        if (seen.size() >= 2) {
+          h.last_still_frame =
+              std::max(h.last_still_frame, std::min(seen[1], maps_[k].created_frame - 1));
+        }
+      }
+    }
+    out.push_back(h);
   }
   return out;
 }

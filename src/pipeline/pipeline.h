@@ -60,6 +60,15 @@ struct ObjectHistory {
   int first_frame = -1;    // first frame of the static landmarks the object took over
   int created_frame = -1;  // the map exists from here on (online poses)
   Rigid3 static_from_objectmap;
+  // The last frame in which it still stood there (<= created_frame - 1): between this and
+  // created_frame it moved and the detection waited for evidence (detection latency), so its
+  // poses there are not known.
+  int last_still_frame = -1;
+  // detection.refit_history: static_from_objectmap refitted at the end of the run to the static
+  // landmarks at the object's old place (history_points of them, refit_inliers fitting); else,
+  // or when too few fit, the motion found at the detection.
+  bool refitted = false;
+  int history_points = 0, refit_inliers = 0;
 };
 
 // A frame's images as ProcessFrame takes them (bgr CV_8UC3, depth CV_32F metres). A loader may

@@ -184,12 +184,19 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
   // frames before its map existed in which the camera was localised: not online estimates.
   for (const ObjectHistory& h : pipe.ObjectHistories()) {
     std::vector<StampedPose> traj;
-    for (int j = h.first_frame; j < h.created_frame; ++j) {
+    for (int j = h.first_frame; j <= h.last_still_frame; ++j) {
       auto it = camera_of_frame.find(j);
       if (it == camera_of_frame.end()) continue;
       traj.push_back({it->second.timestamp, it->second.pose.Inverse() * h.static_from_objectmap});
     }
     if (traj.empty()) continue;
+    if (ro.progress) {
+      LogInfo("objects_history of map ", h.map, ": frames ", h.first_frame, "-", h.last_still_frame,
+              " (created at ", h.created_frame, "), ",
+              h.refitted ? "refitted to " : "the detection's motion (a refit fitted ",
+              h.refit_inliers, " of the ", h.history_points, " static landmarks at its old place",
+              h.refitted ? "" : ")");
+    }
     fs::create_directories(dir / "objects_history");
     WriteFileAtomic(
         dir / "objects_history" / (std::to_string(h.map) + ".txt"),

@@ -15,6 +15,7 @@
 #include "io/groundtruth.h"
 #include "io/json.h"
 #include "io/sequence.h"
+#include "io/tum.h"
 #include "pipeline/config.h"
 #include "pipeline/pipeline.h"
 #include "pipeline/run.h"
@@ -700,6 +701,35 @@ TEST(EndToEndScene1Render11, AnObjectThatSlidAlongItsFaceIsNoRepeatedTexture) {
   ASSERT_FALSE(box["map_id"].is_null());
   EXPECT_LE(box["detection_latency_frames"].get<int>(), 2);
   EXPECT_EQ(b.maps, 1) << "the box is no longer rejected as repeated texture without twins";
+}
+
+// On this render the box jumps (11 cm, 30 deg) at frame 15 and its map starts at frame 17, from 3
+// outliers that share its motion. Its poses before the detection (objects_history/) end at frame
+// 14, the last in which one of those outliers was a static inlier: in frames 15 and 16 it had
+// moved and was not found yet. Where it stood rested on those 3 outliers; at the end of the run
+// it is refitted to the static landmarks at its old place (detection.refit_history).
+TEST(EndToEndScene1Render11, WhereTheBoxStoodIsRefittedToTheLandmarksAtItsOldPlace) {
+  test::TempDir tmp;
+  Render("paper_scene1_desk_discrete", 25, tmp / "seq", 11);
+  const RunSummary with = RunOn(tmp / "seq", tmp / "with");
+  RunOn(tmp / "seq", tmp / "without", {"detection.refit_history=false"});
+  EXPECT_TRUE(HasEvent(with, "object map 1 created at frame 17"));
+  const auto history = ReadTumTrajectory(tmp / "with" / "objects_history" / "1.txt");
+  EXPECT_EQ(history.size(), 15u) << "frames 0-14";
+  const Json a = Eval(tmp / "with", tmp / "seq"), b = Eval(tmp / "without", tmp / "seq");
+  const Json& box = ObjectNamed(a, "red_box");
+  const Json& old = ObjectNamed(b, "red_box");
+  ASSERT_TRUE(box.contains("rot_rmse_with_history_deg"));
+  ASSERT_TRUE(old.contains("rot_rmse_with_history_deg"));
+  EXPECT_EQ(box["frames_with_history"].get<int>(), 23);
+  EXPECT_LT(box["ate_rmse_with_history_m"].get<double>(), 0.005);
+  EXPECT_LT(box["rot_rmse_with_history_deg"].get<double>(), 1.0);
+  EXPECT_GT(old["rot_rmse_with_history_deg"].get<double>(),
+            box["rot_rmse_with_history_deg"].get<double>() + 1.0)
+      << "the detection's motion is no longer 1 deg worse than the refit on this render";
+  // Only objects_history/ changes: the online poses are the same.
+  EXPECT_EQ(test::ReadFile(tmp / "with" / "objects" / "1.txt"),
+            test::ReadFile(tmp / "without" / "objects" / "1.txt"));
 }
 
 // two_objects_simultaneous rendered with noise and texture seed 12, fast preset, run seed 0 (the
