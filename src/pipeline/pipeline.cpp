@@ -2031,12 +2031,16 @@ std::vector<ObjectHistory> Pipeline::ObjectHistories() const {
       // (made before its map, within history_radius_m of one of its landmarks placed there by
       // the detection's motion): a detection takes over only the landmarks its frame matched.
       std::vector<HistoryPoint> hp = tr.history_points;
+      std::set<LandmarkId> taken;  // still in the static map without move_static_landmarks
+      for (const HistoryPoint& x : hp) taken.insert(x.id);
       std::vector<Eigen::Vector3d> placed;
       for (const auto& [id, p] : maps_[k].points()) {
         placed.push_back(h.static_from_objectmap * p.p_in_map);
       }
       for (const auto& [id, p] : maps_[0].points()) {
-        if (p.first_frame >= maps_[k].created_frame || p.descriptor.empty()) continue;
+        if (p.first_frame >= maps_[k].created_frame || p.descriptor.empty() || taken.count(id)) {
+          continue;
+        }
         for (const Eigen::Vector3d& x : placed) {
           if ((x - p.p_in_map).squaredNorm() < d.history_radius_m * d.history_radius_m) {
             hp.push_back({p.p_in_map, p.descriptor, id, p.first_frame});
