@@ -827,12 +827,13 @@ Alignment RobustMotion(const std::vector<Eigen::Vector3d>& a, const std::vector<
   return al;
 }
 
-// Copies of the static map's point landmarks among `ids` (HistoryPoint), appended to *out.
+// Copies of the static map's point landmarks among `ids` (HistoryPoint; those with a descriptor),
+// appended to *out.
 void CopyHistoryPoints(const Map& static_map, const std::set<LandmarkId>& ids,
                        std::vector<HistoryPoint>* out) {
   for (LandmarkId l : ids) {
     const auto it = static_map.points().find(l);
-    if (it != static_map.points().end()) {
+    if (it != static_map.points().end() && !it->second.descriptor.empty()) {
       out->push_back({it->second.p_in_map, it->second.descriptor, l, it->second.first_frame});
     }
   }
@@ -855,37 +856,22 @@ std::optional<Rigid3> RefitBeforeMotion(const std::vector<HistoryPoint>& history
     if (!p.descriptor.empty()) obj.push_back(&p);
   }
   if (obj.size() < 2 || history.size() < 2) return std::nullopt;
-  // Nearest and second nearest object landmark of each history point, nearest history point of
-  // each object landmark.
-  std::vector<int> best_obj(history.size(), -1), best_hist(obj.size(), -1);
-  std::vector<double> d1(history.size(), 1e300), d2(history.size(), 1e300);
-  std::vector<double> o1(obj.size(), 1e300);
-  for (size_t h = 0; h < history.size(); ++h) {
-    for (size_t k = 0; k < obj.size(); ++k) {
-      if (history[h].descriptor.cols != obj[k]->descriptor.cols) continue;
-      const double d = cv::norm(history[h].descriptor, obj[k]->descriptor, cv::NORM_L2);
-      if (d < d1[h]) {
-        d2[h] = d1[h];
-        d1[h] = d;
-        best_obj[h] = static_cast<int>(k);
-      } else if (d < d2[h]) {
-        d2[h] = d;
-      }
-      if (d < o1[k]) {
-        o1[k] = d;
-        best_hist[k] = static_cast<int>(h);
-      }
-    }
-  }
+  std::vector<cv::Mat> query_rows, train_rows;
+  for (const HistoryPoint& x : history) query_rows.push_back(x.descriptor);
+  for (const MapPoint* p : obj) train_rows.push_back(p->descriptor);
+  cv::Mat query, train;
+  cv::vconcat(query_rows, query);
+  cv::vconcat(train_rows, train);
+  MatcherOptions mo;
+  mo.method = MatcherOptions::Method::kExact;
+  mo.ratio = 0.8;
+  mo.mutual = true;
   std::vector<Eigen::Vector3d> a, b;  // object map frame, static map frame
   std::vector<int> of;                // index into history of each pair
-  for (size_t h = 0; h < history.size(); ++h) {
-    const int k = best_obj[h];
-    if (k < 0 || best_hist[static_cast<size_t>(k)] != static_cast<int>(h)) continue;
-    if (d1[h] >= 0.8 * d2[h]) continue;
-    a.push_back(obj[static_cast<size_t>(k)]->p_in_map);
-    b.push_back(history[h].p_in_static);
-    of.push_back(static_cast<int>(h));
+  for (const DescriptorMatch& m : MatchDescriptors(query, train, mo)) {
+    a.push_back(obj[static_cast<size_t>(m.train)]->p_in_map);
+    b.push_back(history[static_cast<size_t>(m.query)].p_in_static);
+    of.push_back(m.query);
   }
   const auto fit = [&](const Rigid3& T, double t, std::vector<Eigen::Vector3d>* ka,
                        std::vector<Eigen::Vector3d>* kb) {
