@@ -47,6 +47,9 @@ int CmdCompare(int argc, char** argv) {
   const auto next = batch::ReadResults(p.positionals()[1]);
   batch::CompareOptions opt;
   opt.runtime = !p.Has("no-runtime");
+  if (p.Has("no-host-scaling") && p.Has("host-scaling") && p.GetOr("host-scaling", "") != "off") {
+    throw UsageError("--no-host-scaling contradicts --host-scaling " + p.GetOr("host-scaling", ""));
+  }
   const std::string scaling = p.Has("no-host-scaling") ? "off" : p.GetOr("host-scaling", "batch");
   if (scaling == "batch") {
     opt.host_scaling = batch::HostScaling::kBatch;

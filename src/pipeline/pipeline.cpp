@@ -17,6 +17,7 @@
 #include "frontend/frontend.h"
 #include "geometry/align.h"
 #include "mapping/photometric.h"
+#include "pipeline/history.h"
 #include "registration/matching.h"
 #include "registration/plane_hypotheses.h"
 
@@ -25,15 +26,6 @@ namespace jr {
 namespace {
 
 constexpr uint16_t kNoLabel = 65535;
-
-// A static point landmark at an object's place before it moved: its position in the static map,
-// its descriptor, its id there and the frame it was made in.
-struct HistoryPoint {
-  Eigen::Vector3d p_in_static;
-  cv::Mat descriptor;
-  LandmarkId id = -1;
-  int first_frame = -1;
-};
 
 struct MapTrack {
   bool tracked_last = false;  // localised in the previous processed frame
@@ -65,6 +57,8 @@ struct MapTrack {
   // The static point landmarks it took over, as they were in the static map (where the object
   // stood): Pipeline::ObjectHistories refits static_from_map_before_motion to them at the end.
   std::vector<HistoryPoint> history_points;
+  // The outliers whose shared motion detected it (the refit must agree with most of them).
+  MotionEvidence detection_evidence;
   int last_tracked_frame = -1;  // last frame the map was localised in (-1: never)
 };
 
@@ -839,78 +833,6 @@ void CopyHistoryPoints(const Map& static_map, const std::set<LandmarkId>& ids,
   }
 }
 
-// Where an object stood before it moved, refitted at the end of the run from all the static
-// landmarks it took over (`history`) instead of the few outliers whose shared motion detected it:
-// each is matched to the object map's point landmarks by descriptor (mutual nearest neighbours
-// passing the 0.8 ratio test), then static_from_objectmap is the rigid fit with the most pairs
-// within `tol`, among `prior` (the detection's) and `samples` fits of 3 random pairs, refined
-// by least squares on its inliers (twice at tol, then at tol / 2). nullopt when fewer than
-// `min_inliers` pairs fit; *inliers gets the indices into `history` of those that did.
-std::optional<Rigid3> RefitBeforeMotion(const std::vector<HistoryPoint>& history,
-                                        const Map& object_map, const Rigid3& prior, double tol,
-                                        int min_inliers, int samples, uint64_t seed,
-                                        std::vector<int>* inliers) {
-  inliers->clear();
-  std::vector<const MapPoint*> obj;
-  for (const auto& [id, p] : object_map.points()) {
-    if (!p.descriptor.empty()) obj.push_back(&p);
-  }
-  if (obj.size() < 2 || history.size() < 2) return std::nullopt;
-  std::vector<cv::Mat> query_rows, train_rows;
-  for (const HistoryPoint& x : history) query_rows.push_back(x.descriptor);
-  for (const MapPoint* p : obj) train_rows.push_back(p->descriptor);
-  cv::Mat query, train;
-  cv::vconcat(query_rows, query);
-  cv::vconcat(train_rows, train);
-  MatcherOptions mo;
-  mo.method = MatcherOptions::Method::kExact;
-  mo.ratio = 0.8;
-  mo.mutual = true;
-  std::vector<Eigen::Vector3d> a, b;  // object map frame, static map frame
-  std::vector<int> of;                // index into history of each pair
-  for (const DescriptorMatch& m : MatchDescriptors(query, train, mo)) {
-    a.push_back(obj[static_cast<size_t>(m.train)]->p_in_map);
-    b.push_back(history[static_cast<size_t>(m.query)].p_in_static);
-    of.push_back(m.query);
-  }
-  const auto fit = [&](const Rigid3& T, double t, std::vector<Eigen::Vector3d>* ka,
-                       std::vector<Eigen::Vector3d>* kb) {
-    int n = 0;
-    for (size_t i = 0; i < a.size(); ++i) {
-      if ((T * a[i] - b[i]).norm() >= t) continue;
-      ++n;
-      if (ka) ka->push_back(a[i]), kb->push_back(b[i]);
-    }
-    return n;
-  };
-  Rigid3 best = prior;
-  int most = fit(prior, tol, nullptr, nullptr);
-  if (a.size() >= 3) {
-    Rng rng(seed);
-    const uint64_t n = a.size();
-    for (int it = 0; it < samples; ++it) {
-      const size_t i = rng.UniformInt(n), j = rng.UniformInt(n), k = rng.UniformInt(n);
-      if (i == j || j == k || i == k) continue;
-      const Alignment al = AlignUmeyama({a[i], a[j], a[k]}, {b[i], b[j], b[k]}, false);
-      if (!al.success) continue;
-      const int c = fit(al.b_from_a, tol, nullptr, nullptr);
-      if (c > most) most = c, best = al.b_from_a;
-    }
-  }
-  for (double t : {tol, tol, 0.5 * tol}) {
-    std::vector<Eigen::Vector3d> ka, kb;
-    if (fit(best, t, &ka, &kb) < min_inliers) break;
-    const Alignment al = AlignUmeyama(ka, kb, false);
-    if (!al.success) break;
-    best = al.b_from_a;
-  }
-  for (size_t i = 0; i < a.size(); ++i) {
-    if ((best * a[i] - b[i]).norm() < 0.5 * tol) inliers->push_back(of[i]);
-  }
-  if (static_cast<int>(inliers->size()) < min_inliers) return std::nullopt;
-  return best;
-}
-
 }  // namespace
 
 Classification ClassifyMeasurements(const FrameFeatures& f, bool static_ok,
@@ -984,6 +906,12 @@ struct Pipeline::Impl {
   // Point landmark of the static map -> the last frame it was an inlier of the static
   // registration in (where a detected object still stood: ObjectHistories).
   std::unordered_map<LandmarkId, int> static_inlier_frame;
+  // The last frame static landmark `l`, made in `first_frame`, was seen where it was made: the
+  // later of that frame and the last frame it was a static inlier in.
+  int LastSeenInPlace(LandmarkId l, int first_frame) const {
+    const auto it = static_inlier_frame.find(l);
+    return it == static_inlier_frame.end() ? first_frame : std::max(first_frame, it->second);
+  }
   bool initialised = false;
   // Frame-based registration's descriptor indices, reused while a map's local landmark set is
   // unchanged (most frames: keyframes are added only after enough motion). 4 entries: the static
@@ -1824,6 +1752,14 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
                 *I.tracks[static_cast<size_t>(join)].static_from_map_before_motion *
                 oregs[static_cast<size_t>(join)].map_from_camera;
             static_planes_of(g, in.planes, &before, &moved_out_planes);
+            // Its pairs that fit the map's motion are evidence of it too.
+            MapTrack& jt = I.tracks[static_cast<size_t>(join)];
+            const Rigid3& map_from_camera = oregs[static_cast<size_t>(join)].map_from_camera;
+            for (size_t i = 0; i < a.size(); ++i) {
+              if ((before * a[i] - b[i]).norm() >= d.motion_consistency_m) continue;
+              jt.detection_evidence.in_objectmap.push_back(map_from_camera * a[i]);
+              jt.detection_evidence.in_static.push_back(b[i]);
+            }
             const std::vector<LandmarkId> matched = group_landmarks(g);
             CopyHistoryPoints(maps_[0],
                               WithSegments(maps_[0], matched, {}, d.segment_removal_fraction).first,
@@ -1877,19 +1813,19 @@ FrameOutput Pipeline::ProcessFrame(int frame, double timestamp, const FrameLoade
           // The last frame the object was seen at its old place: the latest frame in which one
           // of the outliers that share its motion (landmarks made at its old place) was made or
           // was a static inlier.
+          // These outliers are also the evidence a refit of the motion must agree with.
           int still = -1;
           for (int m : g.members) {
             const Candidate& c = cands[static_cast<size_t>(m)];
             for (size_t q = 0; q < c.p_cam.size(); ++q) {
               if ((g.motion * c.p_cam[q] - c.p_map[q]).norm() >= d.motion_consistency_m) continue;
+              tr.detection_evidence.in_objectmap.push_back(c.p_cam[q]);
+              tr.detection_evidence.in_static.push_back(c.p_map[q]);
               const LandmarkId l = c.outlier_landmarks[q];
-              if (const auto it = I.static_inlier_frame.find(l);
-                  it != I.static_inlier_frame.end()) {
-                still = std::max(still, it->second);
-              }
-              if (const auto p = maps_[0].points().find(l); p != maps_[0].points().end()) {
-                still = std::max(still, p->second.first_frame);
-              }
+              const auto p = maps_[0].points().find(l);
+              still = std::max(
+                  still,
+                  I.LastSeenInPlace(l, p == maps_[0].points().end() ? -1 : p->second.first_frame));
             }
           }
           tr.history_last_frame = still < 0 ? frame - 1 : std::min(still, frame - 1);
@@ -2012,7 +1948,6 @@ std::vector<ObjectHistory> Pipeline::ObjectHistories() const {
     h.last_still_frame = std::min(tr.history_last_frame, maps_[k].created_frame - 1);
     const DetectionOptions& d = impl_->o.detection;
     if (d.refit_history) {
-      std::vector<int> inliers;
       // With the static landmarks it took over, those still in the static map at its old place
       // (made before its map, within history_radius_m of one of its landmarks placed there by
       // the detection's motion): a detection takes over only the landmarks its frame matched.
@@ -2034,24 +1969,27 @@ std::vector<ObjectHistory> Pipeline::ObjectHistories() const {
           }
         }
       }
-      const auto refit = RefitBeforeMotion(hp, maps_[k], h.static_from_objectmap,
-                                           d.motion_consistency_m, d.refit_history_min_inliers, 500,
-                                           DeriveSeed(impl_->seed, 7919 + k), &inliers);
-      h.refit_inliers = static_cast<int>(inliers.size());
+      HistoryRefitOptions ro;
+      ro.tol = d.motion_consistency_m;
+      ro.min_inliers = d.refit_history_min_inliers;
+      ro.seed = DeriveSeed(impl_->seed, 7919 + k);
+      const HistoryRefit refit =
+          RefitBeforeMotion(hp, maps_[k], tr.detection_evidence, h.static_from_objectmap, ro);
+      h.refit_inliers = static_cast<int>(refit.inliers.size());
       h.history_points = static_cast<int>(hp.size());
-      if (refit) {
-        h.static_from_objectmap = *refit;
+      h.evidence = refit.evidence;
+      h.evidence_fitting = refit.evidence_fitting;
+      h.refit_rejected = refit.rejected;
+      if (refit.static_from_objectmap) {
+        h.static_from_objectmap = *refit.static_from_objectmap;
         h.refitted = true;
         // The refit's pairs are landmarks at the old place too: the object stood there until
         // the last frame in which one was made or was a static inlier (the second latest of
         // them, so that no single landmark decides).
         std::vector<int> seen;
-        for (int i : inliers) {
+        for (int i : refit.inliers) {
           const HistoryPoint& x = hp[static_cast<size_t>(i)];
-          int last = x.first_frame;
-          const auto it = impl_->static_inlier_frame.find(x.id);
-          if (it != impl_->static_inlier_frame.end()) last = std::max(last, it->second);
-          seen.push_back(last);
+          seen.push_back(impl_->LastSeenInPlace(x.id, x.first_frame));
         }
         std::sort(seen.begin(), seen.end(), std::greater<int>());
         if (seen.size() >= 2) {

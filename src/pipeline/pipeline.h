@@ -69,6 +69,11 @@ struct ObjectHistory {
   // or when too few fit, the motion found at the detection.
   bool refitted = false;
   int history_points = 0, refit_inliers = 0;
+  // The detection's outliers that shared the motion (evidence), and how many of them the refit
+  // fits: a refit with enough inliers that fits no more than half of them is rejected
+  // (refit_rejected; a repeated texture or a symmetric object) and the detection's motion kept.
+  int evidence = 0, evidence_fitting = 0;
+  bool refit_rejected = false;
 };
 
 // A frame's images as ProcessFrame takes them (bgr CV_8UC3, depth CV_32F metres). A loader may

@@ -191,11 +191,21 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
     }
     if (traj.empty()) continue;
     if (ro.progress) {
+      const std::string fitted = std::to_string(h.refit_inliers) + " of the " +
+                                 std::to_string(h.history_points) +
+                                 " static landmarks at its old place";
+      const std::string agreed = std::to_string(h.evidence_fitting) + " of the detection's " +
+                                 std::to_string(h.evidence) + " outliers";
+      std::string how = "the detection's motion";
+      if (h.refitted) {
+        how = "refitted to " + fitted + " (agreeing with " + agreed + ")";
+      } else if (h.refit_rejected) {
+        how += " (a refit to " + fitted + " agreed with only " + agreed + ": rejected)";
+      } else if (h.history_points > 0) {
+        how += " (a refit fitted " + fitted + ")";
+      }
       LogInfo("objects_history of map ", h.map, ": frames ", h.first_frame, "-", h.last_still_frame,
-              " (created at ", h.created_frame, "), ",
-              h.refitted ? "refitted to " : "the detection's motion (a refit fitted ",
-              h.refit_inliers, " of the ", h.history_points, " static landmarks at its old place",
-              h.refitted ? "" : ")");
+              " (created at ", h.created_frame, "), ", how);
     }
     fs::create_directories(dir / "objects_history");
     WriteFileAtomic(

@@ -659,6 +659,11 @@ TEST_F(Batch, CompareCliExitsZeroOnSelfAndOneOnAWorsenedCopy) {
       1)
       << out;
   EXPECT_NE(out.find("regression: camera.ate_rmse_m of seqB"), std::string::npos) << out;
+  // Contradicting host-scaling flags are a usage error (exit 2), not one silently winning.
+  const std::string self = (tmp_ / "base").string() + " " + (tmp_ / "base").string();
+  EXPECT_EQ(test::RunCommand(cmp + self + " --no-host-scaling --host-scaling run", &out), 2) << out;
+  EXPECT_NE(out.find("--no-host-scaling contradicts --host-scaling run"), std::string::npos) << out;
+  EXPECT_EQ(test::RunCommand(cmp + self + " --no-host-scaling --host-scaling off", &out), 0) << out;
 }
 
 // scripts/perf-gate.py (the nightly's end-to-end benchmark gate) scales fps by the benchmarks'
