@@ -41,15 +41,11 @@ int CmdCompare(int argc, char** argv) {
   p.Option("json", "FILE", "also write the comparison as JSON");
   if (!p.Parse(argc, argv)) return 0;
   if (p.positionals().size() != 2) throw UsageError("expected BASE and NEW");
-  const std::string tol_path = p.GetOr("tolerances", batch::DefaultTolerancesPath().string());
-  const batch::Tolerances tol = batch::Tolerances::Load(tol_path);
-  const auto base = batch::ReadResults(p.positionals()[0]);
-  const auto next = batch::ReadResults(p.positionals()[1]);
-  batch::CompareOptions opt;
-  opt.runtime = !p.Has("no-runtime");
   if (p.Has("no-host-scaling") && p.Has("host-scaling") && p.GetOr("host-scaling", "") != "off") {
     throw UsageError("--no-host-scaling contradicts --host-scaling " + p.GetOr("host-scaling", ""));
   }
+  batch::CompareOptions opt;
+  opt.runtime = !p.Has("no-runtime");
   const std::string scaling = p.Has("no-host-scaling") ? "off" : p.GetOr("host-scaling", "batch");
   if (scaling == "batch") {
     opt.host_scaling = batch::HostScaling::kBatch;
@@ -60,6 +56,10 @@ int CmdCompare(int argc, char** argv) {
   } else {
     throw UsageError("--host-scaling must be batch, run or off, got '" + scaling + "'");
   }
+  const std::string tol_path = p.GetOr("tolerances", batch::DefaultTolerancesPath().string());
+  const batch::Tolerances tol = batch::Tolerances::Load(tol_path);
+  const auto base = batch::ReadResults(p.positionals()[0]);
+  const auto next = batch::ReadResults(p.positionals()[1]);
   const batch::CompareResult r = batch::CompareResults(base, next, tol, opt);
   std::printf("%s", batch::FormatCompare(r, p.Has("all")).c_str());
   if (p.Has("json")) {

@@ -82,7 +82,7 @@ HistoryRefit RefitBeforeMotion(const std::vector<HistoryPoint>& history, const M
   for (size_t i : fitting(best, 0.5 * opts.tol)) out.inliers.push_back(of[i]);
   if (static_cast<int>(out.inliers.size()) < opts.min_inliers) return out;
   out.evidence_fitting = PairsFitting(best, evidence, opts.tol);
-  if (out.evidence > 0 && 2 * out.evidence_fitting <= out.evidence) {
+  if (out.evidence >= kMinGuardEvidence && 2 * out.evidence_fitting <= out.evidence) {
     out.rejected = true;
     return out;
   }

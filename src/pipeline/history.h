@@ -27,6 +27,11 @@ struct MotionEvidence {
   std::vector<Eigen::Vector3d> in_objectmap, in_static;
 };
 
+// The fewest evidence pairs the guard below is applied with (a rigid motion's minimum): one or
+// two pairs, which a non-robust group motion can leave, would let a single noisy pair reject a
+// refit that many more pairs support.
+constexpr int kMinGuardEvidence = 3;
+
 // How many pairs of `e` static_from_objectmap maps within `tol` of each other.
 int PairsFitting(const Rigid3& static_from_objectmap, const MotionEvidence& e, double tol);
 
@@ -41,9 +46,10 @@ struct HistoryRefit {
   std::optional<Rigid3> static_from_objectmap;  // nullopt: keep the detection's motion
   std::vector<int> inliers;                     // indices into the history of the fitting pairs
   int pairs = 0;                                // descriptor pairs of history and object map
-  // The detection's evidence pairs, and how many of them the refit fits within tol. A refit that
-  // fits no more than half of them is rejected (a repeated texture or a symmetric object can give
-  // a fit with more pairs elsewhere near the old place than at it).
+  // The detection's evidence pairs, and how many of them the refit fits within tol (counted only
+  // when the refit has min_inliers). With at least kMinGuardEvidence pairs, a refit that fits no
+  // more than half of them is rejected (a repeated texture or a symmetric object can give a fit
+  // with more pairs elsewhere near the old place than at it).
   int evidence = 0, evidence_fitting = 0;
   bool rejected = false;
 };
@@ -53,7 +59,8 @@ struct HistoryRefit {
 // the most pairs within tol, among `prior` (the detection's motion) and opts.samples fits of 3
 // random pairs, is refined by least squares on its inliers (twice at tol, then at tol / 2). Kept
 // when at least opts.min_inliers pairs fit within tol / 2 and more than half of `evidence` fits
-// within tol (when `evidence` is not empty). Deterministic for a given opts.seed.
+// within tol (when it has at least kMinGuardEvidence pairs; else unguarded). `evidence` must have
+// as many in_objectmap as in_static points. Deterministic for a given opts.seed.
 HistoryRefit RefitBeforeMotion(const std::vector<HistoryPoint>& history, const Map& object_map,
                                const MotionEvidence& evidence, const Rigid3& prior,
                                const HistoryRefitOptions& opts);

@@ -70,8 +70,9 @@ struct ObjectHistory {
   bool refitted = false;
   int history_points = 0, refit_inliers = 0;
   // The detection's outliers that shared the motion (evidence), and how many of them the refit
-  // fits: a refit with enough inliers that fits no more than half of them is rejected
-  // (refit_rejected; a repeated texture or a symmetric object) and the detection's motion kept.
+  // fits (0 when it had too few inliers): a refit with enough inliers that fits no more than half
+  // of 3 or more is rejected (refit_rejected; a repeated texture or a symmetric object) and the
+  // detection's motion kept.
   int evidence = 0, evidence_fitting = 0;
   bool refit_rejected = false;
 };

@@ -18,6 +18,7 @@
 #include "io/image.h"
 #include "io/ply.h"
 #include "io/tum.h"
+#include "pipeline/history.h"
 #include "pipeline/pipeline.h"
 
 namespace jr {
@@ -198,7 +199,10 @@ RunSummary RunPipeline(const Sequence& seq, const RunOptions& ro) {
                                  std::to_string(h.evidence) + " outliers";
       std::string how = "the detection's motion";
       if (h.refitted) {
-        how = "refitted to " + fitted + " (agreeing with " + agreed + ")";
+        how = "refitted to " + fitted +
+              (h.evidence >= kMinGuardEvidence ? " (agreeing with " + agreed + ")"
+                                               : " (not checked: the detection kept " +
+                                                     std::to_string(h.evidence) + " outliers)");
       } else if (h.refit_rejected) {
         how += " (a refit to " + fitted + " agreed with only " + agreed + ": rejected)";
       } else if (h.history_points > 0) {

@@ -126,8 +126,42 @@ TEST(HistoryRefit, RejectsAFitToTwinsThatTheDetectionsOutliersDisagreeWith) {
   EXPECT_TRUE(r.rejected);
   EXPECT_FALSE(r.static_from_objectmap.has_value());
   EXPECT_EQ(r.evidence, 5);
-  EXPECT_LE(r.evidence_fitting, 2);
+  EXPECT_EQ(r.evidence_fitting, 0);
   EXPECT_GE(static_cast<int>(r.inliers.size()), o.min_inliers);
+}
+
+// The guard's boundary: a refit to the old place is kept while more than half of the detection's
+// outliers fit it, rejected at half; with fewer than kMinGuardEvidence outliers it is not checked.
+TEST(HistoryRefit, KeptWhileMoreThanHalfOfTheDetectionsOutliersFit) {
+  const Scene s = MakeScene(8);
+  Rng rng(9);
+  std::vector<HistoryPoint> history;
+  for (int i = 0; i < kLandmarks; ++i) history.push_back(At(s, i, s.truth, &rng));
+  // Evidence on landmarks 0-3; the first `off` of them matched 6 cm away (beyond the 3 cm tol).
+  const auto evidence = [&](int pairs, int off) {
+    MotionEvidence e;
+    for (int i = 0; i < pairs; ++i) {
+      e.in_objectmap.push_back(s.p[static_cast<size_t>(i)]);
+      e.in_static.push_back(s.truth * s.p[static_cast<size_t>(i)] +
+                            Eigen::Vector3d(i < off ? 0.06 : 0.0, 0, 0));
+    }
+    return e;
+  };
+  HistoryRefitOptions o;
+  o.seed = 2;
+  HistoryRefit r = RefitBeforeMotion(history, s.object, evidence(4, 1), s.truth, o);
+  EXPECT_EQ(r.evidence_fitting, 3);
+  EXPECT_FALSE(r.rejected);
+  EXPECT_TRUE(r.static_from_objectmap.has_value());
+  r = RefitBeforeMotion(history, s.object, evidence(4, 2), s.truth, o);
+  EXPECT_EQ(r.evidence_fitting, 2);
+  EXPECT_TRUE(r.rejected);
+  EXPECT_FALSE(r.static_from_objectmap.has_value());
+  // Two outliers, neither fitting: too few to judge a refit that 20 pairs support.
+  r = RefitBeforeMotion(history, s.object, evidence(kMinGuardEvidence - 1, 2), s.truth, o);
+  EXPECT_EQ(r.evidence_fitting, 0);
+  EXPECT_FALSE(r.rejected);
+  EXPECT_TRUE(r.static_from_objectmap.has_value());
 }
 
 TEST(HistoryRefit, TooFewFittingPairsKeepTheDetectionsMotion) {
