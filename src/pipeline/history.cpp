@@ -9,12 +9,22 @@
 
 namespace jr {
 
-int PairsFitting(const Rigid3& static_from_objectmap, const MotionEvidence& e, double tol) {
-  int n = 0;
+namespace {
+
+// The indices of the pairs of `e` that static_from_objectmap maps within `tol` of each other.
+std::vector<size_t> FittingPairs(const Rigid3& static_from_objectmap, const MotionEvidence& e,
+                                 double tol) {
+  std::vector<size_t> in;
   for (size_t i = 0; i < e.in_objectmap.size() && i < e.in_static.size(); ++i) {
-    n += (static_from_objectmap * e.in_objectmap[i] - e.in_static[i]).norm() < tol;
+    if ((static_from_objectmap * e.in_objectmap[i] - e.in_static[i]).norm() < tol) in.push_back(i);
   }
-  return n;
+  return in;
+}
+
+}  // namespace
+
+int PairsFitting(const Rigid3& static_from_objectmap, const MotionEvidence& e, double tol) {
+  return static_cast<int>(FittingPairs(static_from_objectmap, e, tol).size());
 }
 
 HistoryRefit RefitBeforeMotion(const std::vector<HistoryPoint>& history, const Map& object_map,
@@ -48,14 +58,6 @@ HistoryRefit RefitBeforeMotion(const std::vector<HistoryPoint>& history, const M
   out.pairs = static_cast<int>(of.size());
   const std::vector<Eigen::Vector3d>& a = pairs.in_objectmap;
   const std::vector<Eigen::Vector3d>& b = pairs.in_static;
-  // The indices of the pairs T maps within t.
-  const auto fitting = [&](const Rigid3& T, double t) {
-    std::vector<size_t> in;
-    for (size_t i = 0; i < a.size(); ++i) {
-      if ((T * a[i] - b[i]).norm() < t) in.push_back(i);
-    }
-    return in;
-  };
   Rigid3 best = prior;
   int most = PairsFitting(prior, pairs, opts.tol);
   if (a.size() >= 3) {
@@ -71,7 +73,7 @@ HistoryRefit RefitBeforeMotion(const std::vector<HistoryPoint>& history, const M
     }
   }
   for (double t : {opts.tol, opts.tol, 0.5 * opts.tol}) {
-    const std::vector<size_t> in = fitting(best, t);
+    const std::vector<size_t> in = FittingPairs(best, pairs, t);
     if (static_cast<int>(in.size()) < opts.min_inliers) break;
     std::vector<Eigen::Vector3d> ka, kb;
     for (size_t i : in) ka.push_back(a[i]), kb.push_back(b[i]);
@@ -79,7 +81,7 @@ HistoryRefit RefitBeforeMotion(const std::vector<HistoryPoint>& history, const M
     if (!al.success) break;
     best = al.b_from_a;
   }
-  for (size_t i : fitting(best, 0.5 * opts.tol)) out.inliers.push_back(of[i]);
+  for (size_t i : FittingPairs(best, pairs, 0.5 * opts.tol)) out.inliers.push_back(of[i]);
   if (static_cast<int>(out.inliers.size()) < opts.min_inliers) return out;
   out.evidence_fitting = PairsFitting(best, evidence, opts.tol);
   if (out.evidence >= kMinGuardEvidence && 2 * out.evidence_fitting <= out.evidence) {
